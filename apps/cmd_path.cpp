@@ -63,84 +63,86 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
     } else if (!fs::exists(ckpt)) {
       throw InputError(ckpt, 0, "resume", "no checkpoint to resume from");
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const RunInfo info = experiment_run_info(cfg, cli::command_line());
-    const std::string header = as_comment_header(info) +
-                               "point,equilibrium,sigma1,sigma3,p,q,eps_v,eps_gamma,internal_p,internal_q,steps,time\n";
     std::unique_ptr<Specimen> spec;
-    std::optional<PathState> state;
-    std::string rows;
-    if (o->resume) {
-      const Checkpoint c = read_checkpoint(ckpt);
-      const auto ex = c.sections.find("experiment");
-      if (ex == c.sections.end() || ex->second != text_hash(cfg.scene.text))
-        throw InputError(ckpt, 0, "experiment", "the checkpoint was written for another experiment file");
-      spec = restore_specimen(c, cfg, ckpt, &state);
-      if (!state) throw InputError(ckpt, 0, "path", "the checkpoint holds no position on the path");
-      rows = c.sections.at("path_rows");
-      for (const char* f : {"measures.csv"})
-        if (fs::exists(o->output + "/" + f)) fs::rename(o->output + "/" + f, o->output + "/" + f + ".before-resume");
-    } else {
-      spec = make_specimen(cfg);
-      if (!cfg.path_spec.from_zero) {
-        std::vector<SegmentResult> res;
-        if (run_path(*spec, cfg, {StressPoint{cfg.p0, cfg.p0}}, {}, &res) != StressPath::Event::Finished)
-          throw SimulationError("preparation found no equilibrium: " + res.back().reason, {}, spec->world.time,
-                                spec->world.step_count);
+    return cli::with_crash_report(o->output, cfg, spec, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      const RunInfo info = experiment_run_info(cfg, cli::command_line());
+      const std::string header = as_comment_header(info) +
+                                 "point,equilibrium,sigma1,sigma3,p,q,eps_v,eps_gamma,internal_p,internal_q,steps,time\n";
+      std::optional<PathState> state;
+      std::string rows;
+      if (o->resume) {
+        const Checkpoint c = read_checkpoint(ckpt);
+        const auto ex = c.sections.find("experiment");
+        if (ex == c.sections.end() || ex->second != text_hash(cfg.scene.text))
+          throw InputError(ckpt, 0, "experiment", "the checkpoint was written for another experiment file");
+        spec = restore_specimen(c, cfg, ckpt, &state);
+        if (!state) throw InputError(ckpt, 0, "path", "the checkpoint holds no position on the path");
+        rows = c.sections.at("path_rows");
+        for (const char* f : {"measures.csv"})
+          if (fs::exists(o->output + "/" + f)) fs::rename(o->output + "/" + f, o->output + "/" + f + ".before-resume");
+      } else {
+        spec = make_specimen(cfg);
+        if (!cfg.path_spec.from_zero) {
+          std::vector<SegmentResult> res;
+          if (run_path(*spec, cfg, {StressPoint{cfg.p0, cfg.p0}}, {}, &res) != StressPath::Event::Finished)
+            throw SimulationError("preparation found no equilibrium: " + res.back().reason, {}, spec->world.time,
+                                  spec->world.step_count);
+        }
+        spec->gauge.reset(spec->world, spec->membrane->membrane());  // strains from the start of the path
       }
-      spec->gauge.reset(spec->world, spec->membrane->membrane());  // strains from the start of the path
-    }
-    MeasuresLog log(o->output + "/measures.csv", info);
-    StressPath path(spec->world, *spec->membrane, spec->gauge, cfg.path_spec.points, cfg.path);
-    if (state) path.state = *state;
-    path.recorder = [&](const Measures& m, const PathState& st) { log.append(m, spec->world, st.segment, st.phase); };
-    SpecimenSnapshots snaps(o->output + "/vtk", info);
-    install_stop_handlers();
-    Progress progress("path points", static_cast<double>(cfg.path_spec.points.size()), o->quiet, std::cerr);
-    auto save = [&] {
-      Checkpoint c = make_specimen_checkpoint(*spec, &path.state);
-      c.sections["experiment"] = text_hash(cfg.scene.text);
-      c.sections["path_rows"] = rows;
-      write_checkpoint(ckpt, c);
-    };
-    std::string failure;
-    std::uint64_t steps_this_run = 0;
-    for (;;) {
-      const std::uint64_t seg = path.state.segment;
-      const StressPath::Event e = path.step();
-      ++steps_this_run;
-      if (e == StressPath::Event::SegmentDone || e == StressPath::Event::Finished || e == StressPath::Event::Failed) {
-        rows += row(seg, path.results().back(), spec->world);
-        snaps.write(*spec);
-        progress.update(static_cast<double>(seg + 1));
+      MeasuresLog log(o->output + "/measures.csv", info);
+      StressPath path(spec->world, *spec->membrane, spec->gauge, cfg.path_spec.points, cfg.path);
+      if (state) path.state = *state;
+      path.recorder = [&](const Measures& m, const PathState& st) { log.append(m, spec->world, st.segment, st.phase); };
+      SpecimenSnapshots snaps(o->output + "/vtk", info);
+      install_stop_handlers();
+      Progress progress("path points", static_cast<double>(cfg.path_spec.points.size()), o->quiet, std::cerr);
+      auto save = [&] {
+        Checkpoint c = make_specimen_checkpoint(*spec, &path.state);
+        c.sections["experiment"] = text_hash(cfg.scene.text);
+        c.sections["path_rows"] = rows;
+        write_checkpoint(ckpt, c);
+      };
+      std::string failure;
+      std::uint64_t steps_this_run = 0;
+      for (;;) {
+        const std::uint64_t seg = path.state.segment;
+        const StressPath::Event e = path.step();
+        ++steps_this_run;
+        if (e == StressPath::Event::SegmentDone || e == StressPath::Event::Finished || e == StressPath::Event::Failed) {
+          rows += row(seg, path.results().back(), spec->world);
+          snaps.write(*spec);
+          progress.update(static_cast<double>(seg + 1));
+        }
+        if (e == StressPath::Event::Failed) {
+          failure = path.results().back().reason;
+          break;
+        }
+        if (e == StressPath::Event::Finished) break;
+        if (o->checkpoint_every && spec->world.step_count % o->checkpoint_every == 0) save();
+        if (o->stop_after_steps && steps_this_run == o->stop_after_steps) std::_Exit(cli::kExitKilled);
+        if (stop_requested()) {
+          save();
+          log.close();
+          return 128 + stop_signal();
+        }
       }
-      if (e == StressPath::Event::Failed) {
-        failure = path.results().back().reason;
-        break;
-      }
-      if (e == StressPath::Event::Finished) break;
-      if (o->checkpoint_every && spec->world.step_count % o->checkpoint_every == 0) save();
-      if (o->stop_after_steps && steps_this_run == o->stop_after_steps) std::_Exit(cli::kExitKilled);
-      if (stop_requested()) {
-        save();
-        log.close();
-        return 128 + stop_signal();
-      }
-    }
-    progress.finish();
-    log.close();
-    write_file_atomic(o->output + "/path.csv", header + rows);
-    if (o->checkpoint_every) save();
-    nlohmann::json j = cli::run_info_json(cfg);
-    j["status"] = failure.empty() ? "completed" : "failed";
-    j["failure_reason"] = failure;
-    j["points_reached"] = path.state.segment;
-    j["steps"] = spec->world.step_count;
-    j["state_hash"] = hash_hex(state_hash(spec->world));
-    j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
-    std::cout << "state hash: " << hash_hex(state_hash(spec->world)) << std::endl;
-    return failure.empty() ? cli::kExitOk : cli::kExitSimulation;
+      progress.finish();
+      log.close();
+      write_file_atomic(o->output + "/path.csv", header + rows);
+      if (o->checkpoint_every) save();
+      nlohmann::json j = cli::run_info_json(cfg);
+      j["status"] = failure.empty() ? "completed" : "failed";
+      j["failure_reason"] = failure;
+      j["points_reached"] = path.state.segment;
+      j["steps"] = spec->world.step_count;
+      j["state_hash"] = hash_hex(state_hash(spec->world));
+      j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
+      std::cout << "state hash: " << hash_hex(state_hash(spec->world)) << std::endl;
+      return failure.empty() ? cli::kExitOk : cli::kExitSimulation;
+    });
   });
 }}};
 

@@ -47,34 +47,37 @@ cli::RegisterCommand reg{{"prepare", "Prepare an isotropic equilibrium state (sa
   cli::add_experiment_options(sub, *o);
   return cli::Runner([o] {
     const ExperimentConfig cfg = cli::open_experiment(*o);
-    const auto t0 = std::chrono::steady_clock::now();
-    auto spec = make_specimen(cfg);
-    const RunInfo info = experiment_run_info(cfg, cli::command_line());
-    MeasuresLog log(o->output + "/measures.csv", info);
-    auto rec = [&](const Measures& m, const PathState& st) { log.append(m, spec->world, st.segment, st.phase); };
-    SpecimenSnapshots snaps(o->output + "/vtk", info);
-    snaps.write(*spec);
-    std::vector<SegmentResult> res;
-    const auto e = run_path(*spec, cfg, {StressPoint{cfg.p0, cfg.p0}}, rec, &res);
-    snaps.write(*spec);
-    write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*spec));
-    log.close();
-    const Measures& m = res.back().measures;
-    nlohmann::json j = cli::run_info_json(cfg);
-    j["status"] = e == StressPath::Event::Finished ? "equilibrium" : "failed";
-    if (e != StressPath::Event::Finished) j["reason"] = res.back().reason;
-    j["final"] = cli::measures_json(m);
-    j["steps"] = spec->world.step_count;
-    j["time"] = spec->world.time;
-    j["state_hash"] = hash_hex(state_hash(spec->world));
-    j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
-    if (!o->quiet)
-      std::cout << "prepared: p = " << m.p << " Pa, internal stress (xx, yy, xy) = (" << m.internal.xx << ", "
-                << m.internal.yy << ", " << m.internal.xy << ") Pa, " << m.contacts << " contacts, "
-                << spec->world.step_count << " steps\n";
-    std::cout << "state hash: " << hash_hex(state_hash(spec->world)) << std::endl;
-    return e == StressPath::Event::Finished ? cli::kExitOk : cli::kExitSimulation;
+    std::unique_ptr<Specimen> spec;
+    return cli::with_crash_report(o->output, cfg, spec, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      spec = make_specimen(cfg);
+      const RunInfo info = experiment_run_info(cfg, cli::command_line());
+      MeasuresLog log(o->output + "/measures.csv", info);
+      auto rec = [&](const Measures& m, const PathState& st) { log.append(m, spec->world, st.segment, st.phase); };
+      SpecimenSnapshots snaps(o->output + "/vtk", info);
+      snaps.write(*spec);
+      std::vector<SegmentResult> res;
+      const auto e = run_path(*spec, cfg, {StressPoint{cfg.p0, cfg.p0}}, rec, &res);
+      snaps.write(*spec);
+      write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*spec));
+      log.close();
+      const Measures& m = res.back().measures;
+      nlohmann::json j = cli::run_info_json(cfg);
+      j["status"] = e == StressPath::Event::Finished ? "equilibrium" : "failed";
+      if (e != StressPath::Event::Finished) j["reason"] = res.back().reason;
+      j["final"] = cli::measures_json(m);
+      j["steps"] = spec->world.step_count;
+      j["time"] = spec->world.time;
+      j["state_hash"] = hash_hex(state_hash(spec->world));
+      j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
+      if (!o->quiet)
+        std::cout << "prepared: p = " << m.p << " Pa, internal stress (xx, yy, xy) = (" << m.internal.xx << ", "
+                  << m.internal.yy << ", " << m.internal.xy << ") Pa, " << m.contacts << " contacts, "
+                  << spec->world.step_count << " steps\n";
+      std::cout << "state hash: " << hash_hex(state_hash(spec->world)) << std::endl;
+      return e == StressPath::Event::Finished ? cli::kExitOk : cli::kExitSimulation;
+    });
   });
 }}};
 

@@ -31,10 +31,14 @@ std::unique_ptr<Specimen> prepare_state(const ExperimentConfig& cfg, double q_ov
   std::vector<SegmentResult> res;
   std::vector<StressPoint> targets = {StressPoint{cfg.p0, cfg.p0}};
   if (q_over_p > 0.0) targets.push_back(StressPoint::from_pq(cfg.p0, q_over_p * cfg.p0));
-  if (run_path(*spec, cfg, targets, {}, &res) != StressPath::Event::Finished)
-    throw SimulationError("preparing the state (p0, q/p = " + fmt::format("{:.3g}", q_over_p) +
-                              ") found no equilibrium: " + res.back().reason,
-                          {}, spec->world.time, spec->world.step_count);
+  try {
+    if (run_path(*spec, cfg, targets, {}, &res) != StressPath::Event::Finished)
+      throw SimulationError("preparing the state (p0, q/p = " + fmt::format("{:.3g}", q_over_p) +
+                                ") found no equilibrium: " + res.back().reason,
+                            {}, spec->world.time, spec->world.step_count);
+  } catch (const SimulationError&) {
+    rethrow_with_specimen(std::move(spec));  // the caller does not hold it yet: the diagnosis needs it
+  }
   if (!quiet)
     std::cout << fmt::format("state prepared: p = {:.6g} Pa, q/p = {:.4g}, {} contacts, {} steps\n", res.back().measures.p,
                              res.back().measures.q / res.back().measures.p, res.back().measures.contacts,
@@ -132,43 +136,45 @@ cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one 
   return cli::Runner([o] {
     ExperimentConfig cfg = cli::open_experiment(*o);
     if (o->directions > 0) cfg.probes.directions = o->directions;
-    const auto t0 = std::chrono::steady_clock::now();
     std::unique_ptr<Specimen> base;
-    if (!o->from.empty()) base = restore_specimen(read_checkpoint(o->from), cfg, o->from);
-    else base = cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
-    write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*base));
-    const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
-    const double p = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
-    const std::vector<double> thetas = probe_directions(cfg.probes.directions);
-    if (!o->quiet)
-      std::cout << fmt::format("running {} probes of |dsigma| = {:.3g} Pa on {} threads\n", thetas.size(),
-                               cfg.probes.amplitude_over_p * p, jobs);
-    ProbeOutcome null;
-    Progress progress("probes", static_cast<double>(thetas.size() + (cfg.probes.drift_correction ? 1 : 0)), o->quiet,
-                      std::cerr);
-    const std::vector<ProbeOutcome> out =
-        run_probes(*base, cfg, thetas, cfg.probes.amplitude_over_p * p, jobs, &null,
-                   [&](std::size_t d, std::size_t) { progress.update(static_cast<double>(d)); });
-    progress.finish();
-    SpecimenSnapshots(o->output + "/vtk", experiment_run_info(cfg, cli::command_line())).write(*base);
-    const RunInfo info = experiment_run_info(cfg, cli::command_line());
-    cli::write_probe_files(o->output, info, out);
-    nlohmann::json j = cli::probe_summary(cfg, *base, out);
-    j["state_hash"] = hash_hex(state_hash(base->world));
-    j["jobs"] = jobs;
-    if (cfg.probes.drift_correction)
-      j["drift_of_null_probe"] = {{"load_end", {null.raw_deps.x, null.raw_deps.y}},
-                                  {"unload_end", {null.raw_deps_p.x, null.raw_deps_p.y}}};
-    j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    write_file_atomic(o->output + "/summary.json", j.dump(2) + "\n");
-    write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
-    std::cout << fmt::format(
-        "E = {:.4g} Pa, nu = {:.4g}, alpha = {:.4g}, yield direction = {:.1f} deg, flow direction = {:.1f} deg, "
-        "h = {}, probes completed: {}/{}\n",
-        j.value("E", NAN), j.value("nu", NAN), j.value("alpha", NAN), j.value("yield_direction_deg", NAN),
-        j.value("flow_direction_deg", NAN), j.contains("hardening_modulus") ? j["hardening_modulus"].dump() : "n/a",
-        j["probes_completed"].get<int>(), thetas.size());
-    return cli::kExitOk;
+    return cli::with_crash_report(o->output, cfg, base, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!o->from.empty()) base = restore_specimen(read_checkpoint(o->from), cfg, o->from);
+      else base = cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
+      write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*base));
+      const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
+      const double p = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
+      const std::vector<double> thetas = probe_directions(cfg.probes.directions);
+      if (!o->quiet)
+        std::cout << fmt::format("running {} probes of |dsigma| = {:.3g} Pa on {} threads\n", thetas.size(),
+                                 cfg.probes.amplitude_over_p * p, jobs);
+      ProbeOutcome null;
+      Progress progress("probes", static_cast<double>(thetas.size() + (cfg.probes.drift_correction ? 1 : 0)), o->quiet,
+                        std::cerr);
+      const std::vector<ProbeOutcome> out =
+          run_probes(*base, cfg, thetas, cfg.probes.amplitude_over_p * p, jobs, &null,
+                     [&](std::size_t d, std::size_t) { progress.update(static_cast<double>(d)); });
+      progress.finish();
+      SpecimenSnapshots(o->output + "/vtk", experiment_run_info(cfg, cli::command_line())).write(*base);
+      const RunInfo info = experiment_run_info(cfg, cli::command_line());
+      cli::write_probe_files(o->output, info, out);
+      nlohmann::json j = cli::probe_summary(cfg, *base, out);
+      j["state_hash"] = hash_hex(state_hash(base->world));
+      j["jobs"] = jobs;
+      if (cfg.probes.drift_correction)
+        j["drift_of_null_probe"] = {{"load_end", {null.raw_deps.x, null.raw_deps.y}},
+                                    {"unload_end", {null.raw_deps_p.x, null.raw_deps_p.y}}};
+      j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      write_file_atomic(o->output + "/summary.json", j.dump(2) + "\n");
+      write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
+      std::cout << fmt::format(
+          "E = {:.4g} Pa, nu = {:.4g}, alpha = {:.4g}, yield direction = {:.1f} deg, flow direction = {:.1f} deg, "
+          "h = {}, probes completed: {}/{}\n",
+          j.value("E", NAN), j.value("nu", NAN), j.value("alpha", NAN), j.value("yield_direction_deg", NAN),
+          j.value("flow_direction_deg", NAN), j.contains("hardening_modulus") ? j["hardening_modulus"].dump() : "n/a",
+          j["probes_completed"].get<int>(), thetas.size());
+      return cli::kExitOk;
+    });
   });
 }}};
 

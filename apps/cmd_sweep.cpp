@@ -36,6 +36,7 @@
 #include "experiment_cli.hpp"
 #include "probe_cli.hpp"
 #include "polydem/atomic_file.hpp"
+#include "polydem/crash_report.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/probe.hpp"
 #include "polydem/simulation_error.hpp"
@@ -108,9 +109,13 @@ std::unique_ptr<Specimen> isotropic_state(const std::string& dir, const SweepUni
   }
   auto spec = make_specimen(c);
   std::vector<SegmentResult> res;
-  if (run_path(*spec, c, {StressPoint{p, p}}, {}, &res) != StressPath::Event::Finished) {
-    reason = "isotropic compression to p found no equilibrium: " + (res.empty() ? std::string() : res.back().reason);
-    return nullptr;
+  try {
+    if (run_path(*spec, c, {StressPoint{p, p}}, {}, &res) != StressPath::Event::Finished) {
+      reason = "isotropic compression to p found no equilibrium: " + (res.empty() ? std::string() : res.back().reason);
+      return nullptr;
+    }
+  } catch (const SimulationError&) {
+    rethrow_with_specimen(std::move(spec));  // for the unit's crash files
   }
   const Checkpoint ck = make_specimen_checkpoint(*spec);
   fs::create_directories(dir + "/states");
@@ -124,6 +129,12 @@ void run_unit(const std::string& dir, const SweepUnit& u, const ExperimentConfig
   const double p = u.p_over_p0 * c.p0;
   std::string reason;
   std::unique_ptr<Specimen> base;
+  nlohmann::json j;
+  std::vector<ProbeOutcome> out;
+  ProbeOutcome null;
+  // A SimulationError anywhere in the unit (preparing the state or in a probe) is a
+  // failed unit, as a state without equilibrium is; the unit directory keeps the
+  // diagnosis (crash_report.hpp) and summary.json the error.
   try {
     base = isotropic_state(dir, u, c, p, reason);
     if (base && u.q_over_p > 0.0) {
@@ -133,12 +144,20 @@ void run_unit(const std::string& dir, const SweepUnit& u, const ExperimentConfig
         base.reset();
       }
     }
+    if (base) {
+      write_checkpoint(udir + "/state.ckpt", make_specimen_checkpoint(*base));
+      const double pb = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
+      out = run_probes(*base, c, probe_directions(c.probes.directions), c.probes.amplitude_over_p * pb, probe_jobs,
+                       &null);
+    }
   } catch (const SimulationError& e) {
-    reason = std::string("simulation error while preparing the state: ") + e.what();
+    reason = std::string("simulation error: ") + e.what();
+    const CrashReport r = write_crash_report(udir, e, base.get(), experiment_run_info(c, canonical_command(u)));
+    j["error"] = nlohmann::json::parse(crash_error_json(e, r));
     base.reset();
   }
-  nlohmann::json j;
   if (!base) {
+    const nlohmann::json error = j.value("error", nlohmann::json());
     j = cli::run_info_json(c);
     j["status"] = "failed";
     j["failure_reason"] = reason;
@@ -148,12 +167,8 @@ void run_unit(const std::string& dir, const SweepUnit& u, const ExperimentConfig
     j["seed"] = experiment_run_info(c, "").seed;
     j["directions"] = c.probes.directions;
     j["probes_completed"] = 0;
+    if (!error.is_null()) j["error"] = error;
   } else {
-    write_checkpoint(udir + "/state.ckpt", make_specimen_checkpoint(*base));
-    const double pb = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
-    const std::vector<double> thetas = probe_directions(c.probes.directions);
-    ProbeOutcome null;
-    const std::vector<ProbeOutcome> out = run_probes(*base, c, thetas, c.probes.amplitude_over_p * pb, probe_jobs, &null);
     cli::write_probe_files(udir, experiment_run_info(c, canonical_command(u)), out);
     j = cli::probe_summary(c, *base, out);
     j["status"] = "ok";

@@ -1,10 +1,17 @@
 #pragma once
 // Shared pieces of the experiment sub-commands (prepare, biaxial, probe, ...).
 #include <filesystem>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
+#include "probe_cli.hpp"
+#include "polydem/atomic_file.hpp"
+#include "polydem/crash_report.hpp"
 #include "polydem/experiment.hpp"
 #include "polydem/runner.hpp"
 
@@ -33,6 +40,31 @@ inline ExperimentConfig open_experiment(const ExperimentOptions& o) {
   check_output_dir(o.output, o.force);
   std::filesystem::create_directories(o.output);
   return cfg;
+}
+
+/// After a SimulationError in an experiment command: the diagnosis of the specimen that
+/// failed (the one the error carries, e.g. a probe's copy, else `current`) goes into
+/// `dir` (crash_report.hpp) and DIR/run.json records status "failed" and the error.
+inline void record_crash(const std::string& dir, const ExperimentConfig& cfg, const Specimen* current,
+                         const SimulationError& e) {
+  const CrashReport r = write_crash_report(dir, e, current, experiment_run_info(cfg, command_line()));
+  nlohmann::json j = run_info_json(cfg);
+  j["status"] = "failed";
+  j["error"] = nlohmann::json::parse(crash_error_json(e, r));
+  write_file_atomic(dir + "/run.json", j.dump(2) + "\n");
+}
+
+/// Runs the body of an experiment command (after its output directory was checked);
+/// a SimulationError leaves the diagnosis (record_crash) and propagates: main.cpp
+/// prints it and exits with code 3.
+inline int with_crash_report(const std::string& dir, const ExperimentConfig& cfg,
+                             const std::unique_ptr<Specimen>& current, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const SimulationError& e) {
+    record_crash(dir, cfg, current.get(), e);
+    throw;
+  }
 }
 
 }  // namespace polydem::cli

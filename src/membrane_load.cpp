@@ -1,16 +1,83 @@
 #include "polydem/membrane_load.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
 
 namespace polydem {
 
-void MembraneLoad::rebuild(const World& w) {
+namespace {
+
+double mean_radius(const Grains& g) {
+  double r = 0.0;
+  for (double x : g.radius) r += x;
+  return r / static_cast<double>(std::max<std::size_t>(1, g.size()));
+}
+
+}  // namespace
+
+void MembraneLoad::rebuild(const World& w) { build(w, w.time, w.step_count); }
+
+void MembraneLoad::build(const World& w, double time, std::uint64_t step) {
   MembraneOptions o;
   o.theta_th = settings_.theta_th;
-  membrane_ = build_membrane(w.grains.world_vertices, w.grains.vert_offset, o);
+  try {
+    membrane_ = build_membrane(w.grains.world_vertices, w.grains.vert_offset, o);
+  } catch (const std::invalid_argument& e) {
+    // build_membrane refuses non-finite vertices and an all-collinear vertex set; any
+    // valid grain (scene validation: convex, non-degenerate) has three non-collinear
+    // vertices, so only a state gone bad gets here: a run-time error, not an input one.
+    const Grains& g = w.grains;
+    std::vector<std::uint32_t> bad;
+    for (std::uint32_t i = 0; i < g.size(); ++i)
+      for (const Vec2& x : g.world(i))
+        if (!std::isfinite(x.x) || !std::isfinite(x.y)) {
+          bad.push_back(i);
+          break;
+        }
+    if (bad.empty())
+      for (std::uint32_t i = 0; i < g.size(); ++i) bad.push_back(i);
+    throw SimulationError(std::string("membrane cannot be built: ") + e.what(), std::move(bad), time, step);
+  }
   built_at_ = w.step_count;
   checked_at_ = w.step_count;
   ++rebuilds_;
+}
+
+std::vector<std::uint32_t> isolated_grains(const World& w, double distance) {
+  const Grains& g = w.grains;
+  const double d2 = distance * distance;
+  // Fast path: a candidate pair (within the skin at the last list build) usually shows
+  // that a grain has a neighbour within `distance`; only the others are searched.
+  std::vector<std::uint8_t> near(g.size(), 0);
+  for (std::uint64_t k : w.pairs.key) {
+    const std::uint32_t i = PairList::first(k), j = PairList::second(k);
+    if (near[i] && near[j]) continue;
+    if (norm2(g.position(i) - g.position(j)) <= d2) near[i] = near[j] = 1;
+  }
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t i = 0; i < g.size(); ++i) {
+    if (near[i] || g.motion[i] != Motion::Free) continue;
+    bool alone = true;
+    for (std::uint32_t j = 0; j < g.size() && alone; ++j)
+      alone = j == i || norm2(g.position(i) - g.position(j)) > d2;  // NaN: not "alone" (the NaN guard's case)
+    if (alone && g.size() > 1) out.push_back(i);
+  }
+  return out;
+}
+
+void MembraneLoad::check_escape(const World& w, double time, std::uint64_t step) const {
+  if (!(settings_.escape_diameters > 0.0)) return;
+  const double distance = settings_.escape_diameters * 2.0 * mean_radius(w.grains);
+  std::vector<std::uint32_t> gone = isolated_grains(w, distance);
+  if (gone.empty()) return;
+  throw SimulationError(fmt::format("grain left the membrane: its centroid is farther than {:.3g} m ({:g} mean grain "
+                                    "diameters) from every other grain",
+                                    distance, settings_.escape_diameters),
+                        std::move(gone), time, step);
 }
 
 namespace {
@@ -51,10 +118,7 @@ bool MembraneLoad::encloses(const World& w) const {
     const std::uint32_t i = PairList::first(w.pairs.key[p]), j = PairList::second(w.pairs.key[p]);
     if (near[i] == 1 || near[j] == 1) near[i] = near[j] = near[i] | near[j] | 2;
   }
-  double rmean = 0.0;
-  for (double r : g.radius) rmean += r;
-  rmean /= static_cast<double>(std::max<std::size_t>(1, g.size()));
-  const double tol = settings_.escape_tol * rmean;
+  const double tol = settings_.escape_tol * mean_radius(g);
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (!near[i]) continue;
     for (const Vec2& x : g.world(i))
@@ -70,11 +134,16 @@ std::vector<Vec2> MembraneLoad::positions(const World& w) const {
 double MembraneLoad::area(const World& w) const { return membrane_area(positions(w)); }
 
 void MembraneLoad::apply(World& w) {
+  // apply() runs inside a step, on the predicted state of step + 1.
+  const double t = w.time + w.dt();
+  const std::uint64_t step = w.step_count + 1;
   if (membrane_.vertices.empty()) {
-    rebuild(w);
+    build(w, t, step);
   } else if (w.step_count >= checked_at_ + settings_.rebuild_every) {
     checked_at_ = w.step_count;
-    if (!encloses(w)) rebuild(w);
+    // Before the rebuild: the membrane would otherwise be stretched out to the grain.
+    check_escape(w, t, step);
+    if (!encloses(w)) build(w, t, step);
   }
   Grains& g = w.grains;
   pos_ = positions(w);

@@ -4,14 +4,11 @@
 #include <cmath>
 #include <numbers>
 #include <mutex>
-#include <thread>
 
+#include "polydem/crash_report.hpp"
 #include "polydem/measures.hpp"
+#include "polydem/parallel_units.hpp"
 #include "polydem/specimen_checkpoint.hpp"
-
-#ifdef POLYDEM_HAVE_OPENMP
-#include <omp.h>
-#endif
 
 namespace polydem {
 
@@ -67,8 +64,10 @@ ProbeOutcome run_probe(const Specimen& base, const ExperimentConfig& cfg, double
       }
     }
     out.ok = true;
-  } catch (const SimulationError& e) {
-    out.reason = e.what();
+  } catch (const SimulationError&) {
+    // Unphysical (NaN, runaway overlap, a grain leaving the membrane): not a result of
+    // the probe but a failed simulation; the command stops with the diagnosis of this copy.
+    rethrow_with_specimen(std::move(s));
   }
   out.raw_deps = out.result.deps;
   out.raw_deps_p = out.result.deps_p;
@@ -83,29 +82,16 @@ std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfi
   const bool correct = cfg.probes.drift_correction;
   const std::size_t units = thetas.size() + (correct ? 1 : 0);
   std::vector<ProbeOutcome> all(units);
-  std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
   std::mutex report;
-  auto worker = [&] {
-#ifdef POLYDEM_HAVE_OPENMP
-    // One simulation per thread: no OpenMP team inside a probe when probes run side by side.
-    if (jobs > 1) omp_set_num_threads(1);
-#endif
-    for (std::size_t k; (k = next.fetch_add(1)) < units;)
-    {
-      all[k] = k < thetas.size() ? run_probe(base, cfg, thetas[k], amplitude) : run_probe(base, cfg, 0.0, 0.0);
-      const std::size_t d = ++done;
-      if (on_done) {
-        const std::lock_guard<std::mutex> lock(report);
-        on_done(d, units);
-      }
+  run_units(units, jobs, [&](std::size_t k) {
+    all[k] = k < thetas.size() ? run_probe(base, cfg, thetas[k], amplitude) : run_probe(base, cfg, 0.0, 0.0);
+    const std::size_t d = ++done;
+    if (on_done) {
+      const std::lock_guard<std::mutex> lock(report);
+      on_done(d, units);
     }
-  };
-  const int n = std::max(1, std::min<int>(jobs, static_cast<int>(units)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  });
   std::vector<ProbeOutcome> out(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(thetas.size()));
   if (correct) {
     const ProbeOutcome& null = all.back();
@@ -116,10 +102,6 @@ std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfi
       for (std::size_t k = 0; k < o.path.size() && k < null.path.size(); ++k) {
         o.path[k].deps_v -= null.path[k].deps_v;
         o.path[k].deps_gamma -= null.path[k].deps_gamma;
-      }
-      if (!null.ok && o.ok) {
-        o.ok = false;
-        o.reason = "null probe failed: " + null.reason;
       }
     }
     if (null_out) *null_out = null;

@@ -1,18 +1,13 @@
 #include "polydem/reload.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <numbers>
-#include <thread>
 
+#include "polydem/crash_report.hpp"
 #include "polydem/measures.hpp"
-#include "polydem/simulation_error.hpp"
+#include "polydem/parallel_units.hpp"
 #include "polydem/specimen_checkpoint.hpp"
-
-#ifdef POLYDEM_HAVE_OPENMP
-#include <omp.h>
-#endif
 
 namespace polydem {
 
@@ -75,8 +70,8 @@ ReloadCurve run_reload(const Specimen& base, const ExperimentConfig& cfg, double
       }
     }
     out.ok = true;
-  } catch (const SimulationError& e) {
-    out.reason = e.what();
+  } catch (const SimulationError&) {
+    rethrow_with_specimen(std::move(s));  // as for probes (probe.cpp): a failed simulation
   }
   out.steps = w.step_count - step_start;
   return out;
@@ -88,19 +83,9 @@ std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfi
   const bool correct = cfg.reload.drift_correction;
   const std::size_t units = thetas.size() + (correct ? 1 : 0);
   std::vector<ReloadCurve> all(units);
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-#ifdef POLYDEM_HAVE_OPENMP
-    if (jobs > 1) omp_set_num_threads(1);  // one simulation per thread
-#endif
-    for (std::size_t k; (k = next.fetch_add(1)) < units;)
-      all[k] = k < thetas.size() ? run_reload(base, cfg, thetas[k], amplitude) : run_reload(base, cfg, 0.0, 0.0);
-  };
-  const int nthreads = std::max(1, std::min<int>(jobs, static_cast<int>(units)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < nthreads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  run_units(units, jobs, [&](std::size_t k) {
+    all[k] = k < thetas.size() ? run_reload(base, cfg, thetas[k], amplitude) : run_reload(base, cfg, 0.0, 0.0);
+  });
   std::vector<ReloadCurve> out(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(thetas.size()));
   if (correct) {
     const ReloadCurve& null = all.back();
@@ -109,10 +94,6 @@ std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfi
       for (std::size_t k = 0; k < c.samples.size() && k < null.samples.size(); ++k) {
         c.samples[k].deps_v -= null.samples[k].raw_deps_v;
         c.samples[k].deps_gamma -= null.samples[k].raw_deps_gamma;
-      }
-      if (!null.ok && c.ok) {
-        c.ok = false;
-        c.reason = "null reload failed: " + null.reason;
       }
     }
     if (null_out) *null_out = null;

@@ -15,6 +15,7 @@
 #include "polydem/atomic_file.hpp"
 #include "polydem/checkpoint.hpp"
 #include "polydem/contact_table.hpp"
+#include "polydem/crash_report.hpp"
 #include "polydem/energy_log.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/run_control.hpp"
@@ -306,19 +307,9 @@ RunSummary run_loop(World& w, const Scene& scene, const RunOptions& opt, std::os
     if (sum.stop_signal || (!sum.killed && opt.checkpoint_every > 0)) write_run_checkpoint(ckpt, w, scene, start);
   } catch (const SimulationError& e) {
     nlohmann::ordered_json j = run_json(scene, info, w, "failed", nullptr, threads);
-    j["error"] = {{"reason", e.what()}, {"grains", e.grains()}, {"time", e.time()}, {"step", e.step()}};
     // For diagnosis: the state at the failing step, as a checkpoint and a VTK snapshot
-    // (grains and contacts), beside run.json. Best effort: the original error is what
-    // the user must see, so a failure to write these is only noted.
-    try {
-      write_checkpoint((fs::path(dir) / "crash.ckpt").string(), make_checkpoint(w));
-      w.records = w.contact_snapshot();
-      write_grains_vtp((fs::path(dir) / "crash_grains.vtp").string(), w, info);
-      write_contacts_vtp((fs::path(dir) / "crash_contacts.vtp").string(), w, info);
-      j["error"]["diagnosis"] = {"crash.ckpt", "crash_grains.vtp", "crash_contacts.vtp"};
-    } catch (const std::exception& x) {
-      j["error"]["diagnosis_failed"] = x.what();
-    }
+    // (grains and contacts), beside run.json (crash_report.hpp; best effort).
+    j["error"] = nlohmann::ordered_json::parse(crash_error_json(e, write_crash_report(dir, make_checkpoint(w), w, info)));
     if (energy) energy->close();
     if (contacts) contacts->close();
     write_json(run_json_path, j);

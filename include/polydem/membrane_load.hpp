@@ -27,7 +27,17 @@ struct MembraneSettings {
   /// membrane. The paper uses gamma_t; a negative value means "take gamma_t of the grain's
   /// material".
   double gamma_b = -1.0;
+  /// Guard against a grain leaving the membrane (docs/membrane.md, "Guards"): at every
+  /// check, a free grain whose centroid is farther than `escape_diameters` mean grain
+  /// diameters (diameter = 2 x mean circumradius) from the centroid of every other grain
+  /// has left the packing, and the run stops with a SimulationError naming it. 0 disables.
+  double escape_diameters = 3.0;
 };
+
+/// Free grains whose centroid is farther than `distance` [m] from the centroid of every
+/// other grain, ascending. O(P + N k) for P candidate pairs and k grains without a
+/// partner within `distance` in the pair list (k = 0 in a packing).
+std::vector<std::uint32_t> isolated_grains(const World& w, double distance);
 
 class MembraneLoad final : public ExternalLoad {
  public:
@@ -40,8 +50,14 @@ class MembraneLoad final : public ExternalLoad {
   /// Eq. (5), boundary damping f = -m_i gamma_b v_i, by backward Euler on each touched grain.
   double dissipate(World& w) override;
 
-  /// Rebuilds the membrane from the current world vertices.
+  /// Rebuilds the membrane from the current world vertices. Throws SimulationError
+  /// ("membrane cannot be built: ...", with the grains at fault: those with non-finite
+  /// vertices, or every grain when all vertices are collinear) instead of the
+  /// std::invalid_argument of build_membrane.
   void rebuild(const World& w);
+  /// Throws SimulationError when isolated_grains() finds a grain farther than
+  /// settings().escape_diameters mean diameters from every other grain.
+  void check_escape(const World& w) const { check_escape(w, w.time, w.step_count); }
   /// True when every vertex of the grains carrying the membrane, and of their contact
   /// neighbours, lies inside the membrane or within `escape_tol` x mean radius of it.
   bool encloses(const World& w) const;
@@ -61,6 +77,10 @@ class MembraneLoad final : public ExternalLoad {
   std::uint64_t checked_at_step() const { return checked_at_; }
 
  private:
+  // time and step reported by the guards: the state being built (inside a step, the
+  // predicted state of step + 1, as the World's own guards report it).
+  void build(const World& w, double time, std::uint64_t step);
+  void check_escape(const World& w, double time, std::uint64_t step) const;
   MembraneSettings settings_;
   Membrane membrane_;
   std::uint64_t built_at_ = 0;

@@ -30,8 +30,10 @@ struct ProbeOutcome {
   ProbeResult result;  ///< theta, |d sigma|, d eps, d eps^p (drift-corrected when asked)
   Vec2 raw_deps, raw_deps_p;  ///< before drift correction
   double unbalanced = 0.0;    ///< unbalanced force ratio at the end of the probe
-  bool ok = false;     ///< the probe ran to its end
-  std::string reason;  ///< why not
+  /// The probe ran to its end. A probe that goes unphysical does not return: run_probe
+  /// throws a SpecimenError (crash_report.hpp) carrying its copy of the specimen.
+  bool ok = false;
+  std::string reason;  ///< why not (kept for the output format; empty)
   std::uint64_t steps = 0;
   std::vector<ProbeSample> path;
 };
@@ -42,6 +44,8 @@ ProbeOutcome run_probe(const Specimen& base, const ExperimentConfig& cfg, double
 /// Runs probes in `thetas` with up to `jobs` concurrent threads (one simulation per
 /// thread); the result vector is in the order of `thetas` whatever `jobs` is. With
 /// drift correction the null probe runs as one more unit and `null_out` receives it.
+/// When probes go unphysical, the SpecimenError of the lowest index (the null probe
+/// last) is rethrown, whatever `jobs` is (parallel_units.hpp).
 std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfig& cfg, const std::vector<double>& thetas,
                                      double amplitude, int jobs, ProbeOutcome* null_out = nullptr,
                                      const std::function<void(std::size_t done, std::size_t total)>& on_done = {});

@@ -52,7 +52,9 @@ std::vector<double> reload_directions(int n);
 /// One reload of amplitude `amplitude` [Pa] in direction theta on a copy of `base`.
 ReloadCurve run_reload(const Specimen& base, const ExperimentConfig& cfg, double theta, double amplitude);
 
-/// All reloads with up to `jobs` threads; the result is in the order of `thetas`.
+/// All reloads with up to `jobs` threads; the result is in the order of `thetas`. A
+/// reload that goes unphysical throws a SpecimenError (crash_report.hpp) with its copy
+/// of the specimen; of several, the lowest index is rethrown (parallel_units.hpp).
 /// With cfg.reload.drift_correction the null reload runs too and is subtracted.
 std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfig& cfg,
                                      const std::vector<double>& thetas, double amplitude, int jobs,
