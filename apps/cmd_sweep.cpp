@@ -129,7 +129,7 @@ void run_unit(const std::string& dir, const SweepUnit& u, const ExperimentConfig
   const double p = u.p_over_p0 * c.p0;
   std::string reason;
   std::unique_ptr<Specimen> base;
-  nlohmann::json j;
+  nlohmann::json j, error;
   std::vector<ProbeOutcome> out;
   ProbeOutcome null;
   // A SimulationError anywhere in the unit (preparing the state or in a probe) is a
@@ -153,11 +153,10 @@ void run_unit(const std::string& dir, const SweepUnit& u, const ExperimentConfig
   } catch (const SimulationError& e) {
     reason = std::string("simulation error: ") + e.what();
     const CrashReport r = write_crash_report(udir, e, base.get(), experiment_run_info(c, canonical_command(u)));
-    j["error"] = nlohmann::json::parse(crash_error_json(e, r));
+    error = nlohmann::json::parse(crash_error_json(e, r));
     base.reset();
   }
   if (!base) {
-    const nlohmann::json error = j.value("error", nlohmann::json());
     j = cli::run_info_json(c);
     j["status"] = "failed";
     j["failure_reason"] = reason;

@@ -341,7 +341,7 @@ TEST(GuardsCli, ExperimentCommandStopsWithDiagnosisAndExitCode3) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path exp = dir / "escape.toml";
-  std::ofstream(exp) << escaping_experiment();
+  std::ofstream(exp) << escaping_experiment("\n[path]\npq_over_p0 = [[1.0, 0.2]]\n");
   const fs::path out_dir = dir / "biaxial";
   std::string out;
   ASSERT_EQ(run_cli("biaxial " + exp.string() + " -o " + out_dir.string() + " -q", "test_guards_biaxial", &out), 3)
@@ -364,21 +364,33 @@ TEST(GuardsCli, ExperimentCommandStopsWithDiagnosisAndExitCode3) {
   EXPECT_GT(s->world.grains.position(64).x, 0.008 + 2.0 * mean_diameter(s->world.grains));
   EXPECT_EQ(s->world.grains.size(), 65u);
 
-  // `polydem probe --from` the crash checkpoint: the probes run on 2 threads, each one
-  // fails in the guard; the command stops the same way, with the diagnosis of the
-  // lowest-indexed probe's copy in its own directory.
-  const fs::path probe_dir = dir / "probe";
-  ASSERT_EQ(run_cli("probe " + exp.string() + " -o " + probe_dir.string() + " -q -j 2 --from " +
-                        (out_dir / kCrashCheckpoint).string(),
-                    "test_guards_probe", &out),
-            3)
-      << out;
-  EXPECT_NE(out.find("(grains 64;"), std::string::npos) << out;
-  EXPECT_TRUE(fs::exists(probe_dir / kCrashCheckpoint));
-  EXPECT_TRUE(fs::exists(probe_dir / kCrashMembrane));
-  EXPECT_EQ(nlohmann::json::parse(slurp(probe_dir / "run.json"))["status"], "failed");
-  auto p = restore_specimen(read_checkpoint((probe_dir / kCrashCheckpoint).string()), cfg, "crash.ckpt");
-  EXPECT_GT(p->world.step_count, s->world.step_count) << "the probe's state, not the base's";
+  // The other commands that prepare a state stop the same way.
+  for (const char* cmd : {"prepare", "path"}) {
+    const fs::path d = dir / cmd;
+    EXPECT_EQ(run_cli(std::string(cmd) + " " + exp.string() + " -o " + d.string() + " -q", "test_guards_cmd", &out), 3)
+        << cmd << ": " << out;
+    EXPECT_NE(out.find("(grains 64;"), std::string::npos) << cmd << ": " << out;
+    EXPECT_TRUE(fs::exists(d / kCrashCheckpoint)) << cmd;
+    EXPECT_TRUE(fs::exists(d / kCrashMembrane)) << cmd;
+    EXPECT_EQ(nlohmann::json::parse(slurp(d / "run.json"))["status"], "failed") << cmd;
+  }
+
+  // `polydem probe` and `reload --from` the crash checkpoint: the units run on 2
+  // threads, each one fails in the guard; the command stops the same way, with the
+  // diagnosis of the lowest-indexed unit's copy in its own directory.
+  for (const char* cmd : {"probe", "reload"}) {
+    const fs::path d = dir / cmd;
+    ASSERT_EQ(run_cli(std::string(cmd) + " " + exp.string() + " -o " + d.string() + " -q -j 2 --from " +
+                          (out_dir / kCrashCheckpoint).string(),
+                      "test_guards_cmd", &out),
+              3)
+        << cmd << ": " << out;
+    EXPECT_NE(out.find("(grains 64;"), std::string::npos) << cmd << ": " << out;
+    EXPECT_TRUE(fs::exists(d / kCrashMembrane)) << cmd;
+    EXPECT_EQ(nlohmann::json::parse(slurp(d / "run.json"))["status"], "failed") << cmd;
+    auto p = restore_specimen(read_checkpoint((d / kCrashCheckpoint).string()), cfg, "crash.ckpt");
+    EXPECT_GT(p->world.step_count, s->world.step_count) << cmd << ": the unit's state, not the base's";
+  }
 }
 
 TEST(GuardsCli, SweepUnitFailsWithItsOwnDiagnosis) {
