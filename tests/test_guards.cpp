@@ -317,6 +317,14 @@ TEST(Guards, ProbeErrorCarriesTheFailingCopyOfTheSpecimen) {
 
 // ---------------------------------------------------------------- the commands, end to end
 
+// An empty directory under the build tree for one test.
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(POLYDEM_BINARY_DIR) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
 int run_cli(const std::string& args, const std::string& log_name, std::string* out) {
   const fs::path log = fs::path(POLYDEM_BINARY_DIR) / (log_name + ".log");
   const int rc =
@@ -337,9 +345,7 @@ std::string escaping_experiment(const std::string& extra = "") {
 }
 
 TEST(GuardsCli, ExperimentCommandStopsWithDiagnosisAndExitCode3) {
-  const fs::path dir = fs::path(POLYDEM_BINARY_DIR) / "test_guards_cli";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("test_guards_cli");
   const fs::path exp = dir / "escape.toml";
   std::ofstream(exp) << escaping_experiment("\n[path]\npq_over_p0 = [[1.0, 0.2]]\n");
   const fs::path out_dir = dir / "biaxial";
@@ -396,9 +402,7 @@ TEST(GuardsCli, ExperimentCommandStopsWithDiagnosisAndExitCode3) {
 TEST(GuardsCli, SweepUnitFailsWithItsOwnDiagnosis) {
   // The sweep records a failed unit and goes on (a legitimate design for a grid of
   // states); the unit directory keeps the crash files and summary.json the error.
-  const fs::path dir = fs::path(POLYDEM_BINARY_DIR) / "test_guards_sweep";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("test_guards_sweep");
   const fs::path exp = dir / "escape.toml";
   std::ofstream(exp) << escaping_experiment("\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.0]\nsamples = 1\n");
   std::string out;
@@ -416,9 +420,7 @@ TEST(GuardsCli, SweepUnitFailsWithItsOwnDiagnosis) {
 }
 
 TEST(GuardsCli, ExperimentTimeStepTooLargeExitsWith2NamingFileAndKey) {
-  const fs::path dir = fs::path(POLYDEM_BINARY_DIR) / "test_guards_dt";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("test_guards_dt");
   const fs::path exp = dir / "dt.toml";
   std::ofstream(exp) << std::regex_replace(slurp(test::small_experiment_path()), std::regex("dt_factor = 0.03"),
                                            "dt_factor = 5.0");
