@@ -105,7 +105,9 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
     };
     std::string failure;
     std::uint64_t steps_this_run = 0;
-    for (;;) {
+    // A resumed path may already be finished (the final checkpoint): then there is no step
+    // to make and no result to append (path.results() is empty).
+    while (!path.finished()) {
       const std::uint64_t seg = path.state.segment;
       const StressPath::Event e = path.step();
       ++steps_this_run;

@@ -211,12 +211,17 @@ RunSummary run_scene(const Scene& scene, const RunOptions& options, std::ostream
     throw InputError(file, 0, "run.steps", "the checkpoint was written by a run of " + std::to_string(rs.steps) +
                                                " steps, the scene asks for " + std::to_string(scene.steps));
   World world = restore_world(c, file);
-  // The time series of the interrupted run are kept beside the new ones.
+  // The time series of the interrupted run are kept beside the new ones: NAME.before-resume,
+  // and after later resumes NAME.before-resume.2, .3, ... (a second resume must not
+  // overwrite the rows kept by the first: tests/test_kill_resume.cpp).
   for (const char* name : {"energy.csv", "contacts.csv"})
     for (const std::string suffix : {"", ".partial"}) {
       const fs::path p = fs::path(options.output_dir) / (std::string(name) + suffix);
       std::error_code ec;
-      if (fs::exists(p, ec)) fs::rename(p, fs::path(p.string() + ".before-resume"), ec);
+      if (!fs::exists(p, ec)) continue;
+      fs::path kept(p.string() + ".before-resume");
+      for (int n = 2; fs::exists(kept, ec); ++n) kept = fs::path(p.string() + ".before-resume." + std::to_string(n));
+      fs::rename(p, kept, ec);
     }
   if (!options.quiet)
     log << "resuming from " << file << " at step " << world.step_count << " (t = " << world.time << " s)\n";

@@ -17,16 +17,23 @@ if(NOT POLYDEM_SANITIZE)
   set_tests_properties(install_find_package PROPERTIES LABELS fast)
 endif()
 
-# Slow tier: tests/slow/test_*.cpp, long physics regressions (docs/testing.md).
-file(GLOB POLYDEM_SLOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/slow/test_*.cpp)
-if(POLYDEM_SLOW_TEST_SOURCES)
-  add_executable(polydem_slow_tests ${POLYDEM_SLOW_TEST_SOURCES})
-  target_link_libraries(polydem_slow_tests PRIVATE polydem_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
-  target_compile_definitions(polydem_slow_tests PRIVATE
-    POLYDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" POLYDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(polydem_slow_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 1800)
-  add_dependencies(polydem_slow_tests polydem)
-endif()
+# Tiers of long tests, one binary each, run by label (docs/testing.md): every
+# tests/DIR/test_*.cpp. The fast glob above is not recursive, so they stay out of "fast".
+function(polydem_test_tier binary dir label)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/test_*.cpp)
+  if(sources)
+    add_executable(${binary} ${sources})
+    target_link_libraries(${binary} PRIVATE polydem_core GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+    target_compile_definitions(${binary} PRIVATE
+      POLYDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" POLYDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    gtest_discover_tests(${binary} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label} TIMEOUT 1800)
+    add_dependencies(${binary} polydem)
+  endif()
+endfunction()
+# Slow tier: long physics regressions. Soak tier: endurance runs of >= 10^6 steps
+# (docs/testing.md "Soak tier").
+polydem_test_tier(polydem_slow_tests slow slow)
+polydem_test_tier(polydem_soak_tests soak soak)
 
 # MPI sweep: mpirun -n 2 polydem sweep == serial (tests/mpi_sweep.sh), only when mpirun exists.
 find_program(MPIRUN mpirun)

@@ -1,12 +1,16 @@
 #pragma once
 // Small membrane-loaded specimens shared by the experiment and probe tests
 // (tests/data/small_biaxial.toml: the paper's parameters on 8 x 8 grains).
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "file_util.hpp"
 
 #include "polydem/experiment.hpp"
 #include "polydem/measures.hpp"
@@ -17,6 +21,19 @@ namespace polydem::test {
 inline std::string small_experiment_path() { return std::string(POLYDEM_SOURCE_DIR) + "/tests/data/small_biaxial.toml"; }
 
 inline ExperimentConfig small_experiment() { return load_experiment(small_experiment_path()); }
+
+/// The sweep tests' experiment: paper.toml made tiny (6 x 6 grains, t0 = 50 t_s, 4
+/// directions, 2 states x 2 samples), written to DIR/tiny.toml; returns its path.
+inline std::string tiny_sweep_experiment(const std::filesystem::path& dir) {
+  return edited_copy(std::filesystem::path(POLYDEM_SOURCE_DIR) / "examples" / "experiments" / "paper.toml",
+                     {{"nx = 20", "nx = 6"},
+                      {"ny = 20", "ny = 6"},
+                      {"width = 0.02", "width = 0.006"},
+                      {"height = 0.02", "height = 0.006"},
+                      {"t0_over_ts = 1250.0", "t0_over_ts = 50.0"},
+                      {"directions = 24", "directions = 4"}},
+                     "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.3]\nsamples = 2\n", dir / "tiny.toml");
+}
 
 /// The specimen after isotropic compression to p0 and, when q_over_p > 0, a constant-p
 /// stage to q = q_over_p p0; each segment ends at equilibrium (stress_path.hpp). The last
@@ -34,6 +51,34 @@ inline std::unique_ptr<Specimen> prepared_specimen(const ExperimentConfig& cfg, 
   }
   if (last) *last = res.back();
   return s;
+}
+
+/// Bound on |internal - boundary| stress of a specimen near static equilibrium
+/// (Experiments.IsotropicEquilibriumInternalStressEqualsApplied derives it): summed over
+/// grains, sigma_internal - sigma_boundary = -(1/A) sum_i (x_i - x_0) (x) F_i exactly, F_i the
+/// net force on grain i, so each component is at most (1/A) R_max N u <f_c>, with R_max the
+/// largest distance of a free grain from their centroid, N the free grains, <f_c> the mean
+/// contact force and u = force_tol the bound the equilibrium criterion puts on the mean
+/// unbalanced force ratio (stress_path.hpp).
+inline double love_weber_bound(const World& w, const Measures& m, double force_tol) {
+  const Grains& g = w.grains;
+  Vec2 c{0.0, 0.0};
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (g.motion[i] == Motion::Free) {
+      c = c + g.position(i);
+      ++n;
+    }
+  if (n == 0 || m.contacts == 0) return 0.0;
+  c = c * (1.0 / static_cast<double>(n));
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (g.motion[i] == Motion::Free) r_max = std::max(r_max, norm(g.position(i) - c));
+  double f_sum = 0.0;
+  for (std::size_t k = 0; k < w.pairs.size(); ++k)
+    if (w.pairs.active[k]) f_sum += norm(w.pairs.force[k]);
+  const double f_mean = f_sum / static_cast<double>(m.contacts);
+  return r_max * static_cast<double>(n) * force_tol * f_mean / m.area;
 }
 
 /// A copy of `base` integrated with time step `dt`: the Gear scaled derivatives

@@ -3,7 +3,10 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace polydem::test {
 
@@ -12,6 +15,22 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// A copy of the file `src` with each `from` replaced (first occurrence) by `to`, then
+/// `append` added, written to `dest`; returns dest. Throws if a `from` is missing, so an
+/// example that changes under a test is noticed.
+inline std::string edited_copy(const std::filesystem::path& src,
+                               const std::vector<std::pair<std::string, std::string>>& edits,
+                               const std::string& append, const std::filesystem::path& dest) {
+  std::string text = slurp(src);
+  for (const auto& [from, to] : edits) {
+    const auto at = text.find(from);
+    if (at == std::string::npos) throw std::runtime_error(src.string() + " lacks " + from);
+    text.replace(at, from.size(), to);
+  }
+  std::ofstream(dest, std::ios::binary) << text << append;
+  return dest.string();
 }
 
 }  // namespace polydem::test

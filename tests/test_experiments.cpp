@@ -61,25 +61,9 @@ TEST(Experiments, IsotropicEquilibriumInternalStressEqualsApplied) {
 
   // The bound from the equilibrium criterion.
   ASSERT_LT(m.unbalanced, cfg.path.force_tol);
-  const Grains& g = s->world.grains;
-  Vec2 c{0.0, 0.0};
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    if (g.motion[i] == Motion::Free) {
-      c = c + g.position(i);
-      ++n;
-    }
-  ASSERT_GT(n, 0u);
-  c = c * (1.0 / static_cast<double>(n));
-  double r_max = 0.0;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    if (g.motion[i] == Motion::Free) r_max = std::max(r_max, norm(g.position(i) - c));
-  double f_sum = 0.0;
-  for (std::size_t k = 0; k < s->world.pairs.size(); ++k)
-    if (s->world.pairs.active[k]) f_sum += norm(s->world.pairs.force[k]);
   ASSERT_GT(m.contacts, 0u);
-  const double f_mean = f_sum / static_cast<double>(m.contacts);
-  const double tol = r_max * static_cast<double>(n) * cfg.path.force_tol * f_mean / m.area;
+  const double tol = test::love_weber_bound(s->world, m, cfg.path.force_tol);
+  const Grains& g = s->world.grains;
   // The bound is informative only if it is small against p.
   ASSERT_LT(tol, 0.02 * p) << "bound " << tol / p << " p";
   RecordProperty("tolerance_over_p", std::to_string(tol / p));

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "experiment_support.hpp"
 #include "polydem/experiment.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/sweep.hpp"
@@ -34,26 +35,6 @@ using polydem::test::slurp;  // file_util.hpp
 int sh(const std::string& cmd) {
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-// paper.toml made tiny: 6 x 6 grains, t0 = 50 t_s, 4 directions, 2 states x 2 samples.
-std::string tiny_experiment(const fs::path& dir) {
-  std::string text = slurp(fs::path(POLYDEM_SOURCE_DIR) / "examples" / "experiments" / "paper.toml");
-  auto replace = [&](const std::string& from, const std::string& to) {
-    const auto at = text.find(from);
-    if (at == std::string::npos) throw std::runtime_error("paper.toml lacks " + from);
-    text.replace(at, from.size(), to);
-  };
-  replace("nx = 20", "nx = 6");
-  replace("ny = 20", "ny = 6");
-  replace("width = 0.02", "width = 0.006");
-  replace("height = 0.02", "height = 0.006");
-  replace("t0_over_ts = 1250.0", "t0_over_ts = 50.0");
-  replace("directions = 24", "directions = 4");
-  text += "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.3]\nsamples = 2\n";
-  const fs::path f = dir / "tiny.toml";
-  std::ofstream(f) << text;
-  return f.string();
 }
 
 std::string exe() { return std::string(POLYDEM_BINARY_DIR) + "/polydem sweep "; }
@@ -83,7 +64,7 @@ struct SweepCli : ::testing::Test {
   std::string exp;
   void SetUp() override {
     dir = temp_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
-    exp = tiny_experiment(dir);
+    exp = polydem::test::tiny_sweep_experiment(dir);
   }
   std::string out(const std::string& n) const { return (dir / n).string(); }
 };
