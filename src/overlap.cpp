@@ -39,6 +39,16 @@ namespace {
 
 constexpr int N = kMaxPolygonVertices;
 
+// Bit count without a library call: the library is built for the x86-64 baseline (no
+// -mpopcnt), where the builtin popcount becomes a call to libgcc's __popcountdi2. SWAR,
+// exact, the same on every path.
+inline int bitcount(std::uint32_t x) {
+  x = x - ((x >> 1) & 0x55555555u);
+  x = (x & 0x33333333u) + ((x >> 2) & 0x33333333u);
+  x = (x + (x >> 4)) & 0x0f0f0f0fu;
+  return static_cast<int>((x * 0x01010101u) >> 24);
+}
+
 // Two overlap areas below this fraction of (grain size)^2 count as touching: it is the
 // round-off level of the Green sums for touching grains (a few ulps of size^2).
 constexpr double kTouchAreaRel = 1e-13;
@@ -49,7 +59,7 @@ constexpr double kTouchAreaRel = 1e-13;
 constexpr int NP = N + 4;
 
 struct Soa {
-  alignas(16) double x[NP], y[NP];    // vertices relative to the local origin
+  alignas(64) double x[NP], y[NP];    // vertices relative to the local origin
   alignas(16) double ex[NP], ey[NP];  // edge vectors, e_i = v_{i+1} - v_i
   double lo_x, hi_x, lo_y, hi_y;
 };
@@ -105,7 +115,7 @@ inline void load(std::span<const Vec2> v, Vec2 o, Soa& s, bool pad = true) {
   s.ey[n - 1] = s.y[0] - s.y[n - 1];
 #endif
   if (pad)  // only needed for the polygon whose edges are the SIMD lanes (see NP)
-    for (int i = n; i < n + 4; ++i) s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0;
+    for (int i = n; i < std::max(n + 4, 8); ++i) s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0;
 }
 
 // d[i][k] = cross(E_k(q), p_i - q_k): >= 0 when vertex i of p is on the inner side of
@@ -137,7 +147,7 @@ __attribute__((target("avx2"))) void side_matrix_avx2(const Soa& p, int n, const
     zero[i] = zr & valid;
   }
 }
-const bool g_has_avx2 = __builtin_cpu_supports("avx2");
+bool g_has_avx2 = __builtin_cpu_supports("avx2");
 #endif
 
 inline void side_matrix(const Soa& p, int n, const Soa& q, int m, double (*d)[NP], std::uint32_t* neg,
@@ -364,7 +374,7 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   // S = (S_b - S_a) / 2: both equal the chord sum (S_a = -S_b on a closed boundary); the
   // average makes the result antisymmetric under a <-> b.
   const Vec2 s{0.5 * (gb.sx - ga.sx), 0.5 * (gb.sy - ga.sy)};
-  const int crossings = std::popcount(starts) + std::popcount(ends);
+  const int crossings = bitcount(starts) + bitcount(ends);
   Vec2 p1, p2;
   if (crossings == 2) {
     const int ks = std::countr_zero(starts), ke = std::countr_zero(ends);
@@ -385,7 +395,7 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 // crossing, the edge of a it lies on. The overlap boundary then follows a's boundary from
 // one chain's end to the next chain's start (convexity: both boundaries are visited in
 // CCW order), so a's vertices inside b need no test. Divisions happen only at crossings.
-bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
   out = Overlap{};
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n < 3 || m < 3 || n > N || m > N) return false;
@@ -509,7 +519,7 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
     }
     prev = w;
   };
-  const int chains = std::popcount(starts);
+  const int chains = bitcount(starts);
   Vec2 s_sum{}, first_s, first_e;
   int first_is = -1, prev_ie = -1;
   int k = std::countr_zero(starts);
@@ -590,6 +600,336 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   finish(a, b, area, o + Vec2{cx * inv, cy * inv}, s_sum, 2 * chains, o + first_s, o + first_e, out);
   return true;
 }
+
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// Two-crossing path (docs/geometry.md, "Two-crossing path"): the common case of two
+// polygons of at most 8 vertices whose boundaries cross exactly twice, without exact
+// zeros in the side values. Branch-light: no walk along the chains.
+//
+// One pass over b's vertices k (rows) with a's vertices/edges i in SIMD lanes gives both
+//   db[k][i] = cross(E_i(a), b_k - a_i)  (side of b's vertex k w.r.t. a's edge line i)
+//   da[k][i] = cross(E_k(b), a_i - b_k)  (side of a's vertex i w.r.t. b's edge line k)
+// sharing the differences a_i - b_k. Edge k of b and edge i of a cross properly iff b_k,
+// b_{k+1} are on different sides of line i and a_i, a_{i+1} on different sides of line k:
+// one bit (8k + i) of a 64-bit crossing matrix. With exactly two bits, the overlap
+// boundary is P1 (b enters a), b's vertices k1+1..k2, P2 (b leaves a), a's vertices
+// i2+1..i1. Its Green sums come from prefix sums of the per-edge shoelace terms of each
+// polygon, so a chain costs O(1) whatever its length (a chain of b with no vertex,
+// k1 == k2, gives the prefix difference -c_k, which is exactly what the collinear points
+// P1, P2 on edge k need). Anything else (0 or >= 4 crossings, containment, an exact zero,
+// inconsistent signs at a round-off tie, more than 8 vertices) goes to intersect_chains.
+// ---------------------------------------------------------------------------------------
+
+constexpr int kPairMax = 8;
+
+struct PairMatrix {
+  alignas(64) double db[kPairMax][kPairMax];
+  std::uint32_t nb[kPairMax];  // bit i: b's vertex k violates a's edge line i (db < 0)
+  std::uint32_t na[kPairMax];  // bit i: a's vertex i violates b's edge line k (da < 0)
+  std::uint32_t zero;          // any exact zero in either matrix (bit per lane, OR over rows)
+};
+
+// SIMD level: 0 = SSE2 (x86-64 baseline) or scalar, 1 = AVX2, 2 = AVX-512F. Every level
+// performs the same IEEE multiplications and subtractions per lane (no FMA), so all give
+// bit-identical results (tested through detail::set_overlap_simd_limit).
+#if defined(__x86_64__) && defined(__GNUC__)
+const int g_simd_cpu = __builtin_cpu_supports("avx512f") ? 2 : (__builtin_cpu_supports("avx2") ? 1 : 0);
+#else
+const int g_simd_cpu = 0;
+#endif
+int g_simd = g_simd_cpu;
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx512f"))) void pair_matrix_avx512(const Soa& pa, int n, const Soa& pb, int m,
+                                                            PairMatrix& pm) {
+  const __mmask8 valid = static_cast<__mmask8>((1u << n) - 1u);
+  const __m512d ax = _mm512_loadu_pd(pa.x), ay = _mm512_loadu_pd(pa.y);
+  const __m512d ex = _mm512_loadu_pd(pa.ex), ey = _mm512_loadu_pd(pa.ey);
+  const __m512d z = _mm512_setzero_pd();
+  __mmask8 zr = 0;
+  for (int k = 0; k < m; ++k) {
+    const __m512d dx = _mm512_sub_pd(ax, _mm512_set1_pd(pb.x[k]));
+    const __m512d dy = _mm512_sub_pd(ay, _mm512_set1_pd(pb.y[k]));
+    const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(ey, dx), _mm512_mul_pd(ex, dy));
+    const __m512d va = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(pb.ex[k]), dy),
+                                     _mm512_mul_pd(_mm512_set1_pd(pb.ey[k]), dx));
+    _mm512_store_pd(pm.db[k], vb);
+    pm.nb[k] = _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_LT_OQ);
+    pm.na[k] = _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_LT_OQ);
+    zr |= _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_EQ_OQ) | _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_EQ_OQ);
+  }
+  pm.zero = zr;
+}
+
+// AVX-512 level: the polygons go straight from the caller's arrays (Vec2 = two doubles)
+// into registers (de-interleaved with permutes), so the side matrix does not reload data
+// just written by scalar stores (a store-forwarding stall). Fills pa, pb like load() for
+// the lanes < n (bit-identical values: the same subtraction of the origin, the same edge
+// differences), bounding boxes included.
+// GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
+// intrinsics (-Wuninitialized false positive) and about the ABI of the vector struct
+// returned by an always-inline helper; neither applies.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wpsabi"
+struct Regs512 {
+  __m512d x, y, ex, ey;
+};
+// Shifted vertices, edge vectors and bounding box of one polygon (lanes >= size: junk).
+__attribute__((target("avx512f"), always_inline)) inline Regs512 get512(std::span<const Vec2> v, __m512d oo, Soa& s) {
+  const __m512i ix = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), iy = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+  const __m512i iota = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0), one = _mm512_set1_epi64(1);
+  const int k = static_cast<int>(v.size());
+  const double* d = &v[0].x;
+  const __mmask8 mlo = static_cast<__mmask8>(k >= 4 ? 0xff : (1u << (2 * k)) - 1u);
+  const __mmask8 mhi = static_cast<__mmask8>(k > 4 ? (1u << (2 * (k - 4))) - 1u : 0u);
+  const __m512d lo = _mm512_sub_pd(_mm512_maskz_loadu_pd(mlo, d), oo);
+  const __m512d hi = (k > 4) ? _mm512_sub_pd(_mm512_maskz_loadu_pd(mhi, d + 8), oo) : lo;
+  Regs512 r;
+  r.x = _mm512_permutex2var_pd(lo, ix, hi);
+  r.y = _mm512_permutex2var_pd(lo, iy, hi);
+  const __m512i nx = _mm512_add_epi64(iota, one);
+  const __m512i nxt = _mm512_maskz_mov_epi64(_mm512_cmplt_epi64_mask(nx, _mm512_set1_epi64(k)), nx);
+  r.ex = _mm512_sub_pd(_mm512_permutexvar_pd(nxt, r.x), r.x);
+  r.ey = _mm512_sub_pd(_mm512_permutexvar_pd(nxt, r.y), r.y);
+  _mm512_store_pd(s.x, r.x);
+  _mm512_store_pd(s.y, r.y);
+  _mm512_store_pd(s.ex, r.ex);
+  _mm512_store_pd(s.ey, r.ey);
+  // Box from the interleaved (x, y) lanes; lanes not loaded repeat the first two vertices.
+  const __m512d v0 = _mm512_broadcast_f64x4(_mm512_castpd512_pd256(lo));
+  const __m512d l2 = _mm512_mask_mov_pd(v0, mlo, lo), h2 = _mm512_mask_mov_pd(v0, mhi, hi);
+  const __m512d mn = _mm512_min_pd(l2, h2), mx = _mm512_max_pd(l2, h2);
+  const __m256d mn4 = _mm256_min_pd(_mm512_castpd512_pd256(mn), _mm512_extractf64x4_pd(mn, 1));
+  const __m256d mx4 = _mm256_max_pd(_mm512_castpd512_pd256(mx), _mm512_extractf64x4_pd(mx, 1));
+  const __m128d mn2 = _mm_min_pd(_mm256_castpd256_pd128(mn4), _mm256_extractf128_pd(mn4, 1));
+  const __m128d mx2 = _mm_max_pd(_mm256_castpd256_pd128(mx4), _mm256_extractf128_pd(mx4, 1));
+  s.lo_x = _mm_cvtsd_f64(mn2);
+  s.lo_y = _mm_cvtsd_f64(_mm_unpackhi_pd(mn2, mn2));
+  s.hi_x = _mm_cvtsd_f64(mx2);
+  s.hi_y = _mm_cvtsd_f64(_mm_unpackhi_pd(mx2, mx2));
+  return r;
+}
+
+// AVX-512 level: the polygons go straight from the caller's arrays (Vec2 = two doubles)
+// into registers (de-interleaved with permutes), so the side matrix does not reload data
+// just written by scalar stores (a store-forwarding stall). Fills pa, pb like load() for
+// the lanes < n (bit-identical values: the same subtraction of the origin, the same edge
+// differences), bounding boxes included.
+__attribute__((target("avx512f"))) void pair_setup_avx512(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o,
+                                                           Soa& pa, Soa& pb, PairMatrix& pm) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  const __m512d oo = _mm512_set_pd(o.y, o.x, o.y, o.x, o.y, o.x, o.y, o.x);
+  const Regs512 ra = get512(a, oo, pa);
+  get512(b, oo, pb);
+  const __mmask8 valid = static_cast<__mmask8>((1u << n) - 1u);
+  const __m512d z = _mm512_setzero_pd();
+  __mmask8 zr = 0;
+  for (int k = 0; k < m; ++k) {
+    const __m512d dx = _mm512_sub_pd(ra.x, _mm512_set1_pd(pb.x[k]));
+    const __m512d dy = _mm512_sub_pd(ra.y, _mm512_set1_pd(pb.y[k]));
+    const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(ra.ey, dx), _mm512_mul_pd(ra.ex, dy));
+    const __m512d va = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(pb.ex[k]), dy),
+                                     _mm512_mul_pd(_mm512_set1_pd(pb.ey[k]), dx));
+    _mm512_store_pd(pm.db[k], vb);
+    pm.nb[k] = _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_LT_OQ);
+    pm.na[k] = _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_LT_OQ);
+    zr |= _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_EQ_OQ) | _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_EQ_OQ);
+  }
+  pm.zero = zr;
+}
+#pragma GCC diagnostic pop
+
+__attribute__((target("avx2"))) void pair_matrix_avx2(const Soa& pa, int n, const Soa& pb, int m,
+                                                       PairMatrix& pm) {
+  const std::uint32_t valid = (1u << n) - 1u;
+  const __m256d z = _mm256_setzero_pd();
+  std::uint32_t zr = 0;
+  for (int k = 0; k < m; ++k) {
+    const __m256d bx = _mm256_set1_pd(pb.x[k]), by = _mm256_set1_pd(pb.y[k]);
+    const __m256d bex = _mm256_set1_pd(pb.ex[k]), bey = _mm256_set1_pd(pb.ey[k]);
+    std::uint32_t nb = 0, na = 0;
+    for (int c = 0; c < n; c += 4) {
+      const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(pa.x + c), bx);
+      const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(pa.y + c), by);
+      const __m256d vb = _mm256_sub_pd(_mm256_mul_pd(_mm256_loadu_pd(pa.ey + c), dx),
+                                       _mm256_mul_pd(_mm256_loadu_pd(pa.ex + c), dy));
+      const __m256d va = _mm256_sub_pd(_mm256_mul_pd(bex, dy), _mm256_mul_pd(bey, dx));
+      _mm256_storeu_pd(pm.db[k] + c, vb);
+      nb |= static_cast<std::uint32_t>(_mm256_movemask_pd(_mm256_cmp_pd(vb, z, _CMP_LT_OQ))) << c;
+      na |= static_cast<std::uint32_t>(_mm256_movemask_pd(_mm256_cmp_pd(va, z, _CMP_LT_OQ))) << c;
+      zr |= static_cast<std::uint32_t>(
+                _mm256_movemask_pd(_mm256_or_pd(_mm256_cmp_pd(vb, z, _CMP_EQ_OQ), _mm256_cmp_pd(va, z, _CMP_EQ_OQ))))
+            << c;
+    }
+    pm.nb[k] = nb & valid;
+    pm.na[k] = na & valid;
+  }
+  pm.zero = zr & valid;
+}
+#endif
+
+void pair_matrix_base(const Soa& pa, int n, const Soa& pb, int m, PairMatrix& pm) {
+  const std::uint32_t valid = (1u << n) - 1u;
+  std::uint32_t zr = 0;
+  for (int k = 0; k < m; ++k) {
+    std::uint32_t nb = 0, na = 0;
+    for (int i = 0; i < n; ++i) {
+      const double dx = pa.x[i] - pb.x[k], dy = pa.y[i] - pb.y[k];
+      const double vb = pa.ey[i] * dx - pa.ex[i] * dy;
+      const double va = pb.ex[k] * dy - pb.ey[k] * dx;
+      pm.db[k][i] = vb;
+      nb |= static_cast<std::uint32_t>(vb < 0.0) << i;
+      na |= static_cast<std::uint32_t>(va < 0.0) << i;
+      zr |= static_cast<std::uint32_t>(vb == 0.0 || va == 0.0) << i;
+    }
+    pm.nb[k] = nb;
+    pm.na[k] = na;
+  }
+  pm.zero = zr & valid;
+}
+
+inline void pair_matrix(const Soa& pa, int n, const Soa& pb, int m, PairMatrix& pm) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_simd >= 2) return pair_matrix_avx512(pa, n, pb, m, pm);
+  if (g_simd >= 1) return pair_matrix_avx2(pa, n, pb, m, pm);
+#endif
+  pair_matrix_base(pa, n, pb, m, pm);
+}
+
+// Green terms of a boundary piece u -> v: 2A, and 6A times the centroid.
+struct G3 {
+  double a = 0.0, x = 0.0, y = 0.0;
+};
+inline G3 piece(double ux, double uy, double vx, double vy) {
+  const double c = ux * vy - uy * vx;
+  return {c, (ux + vx) * c, (uy + vy) * c};
+}
+
+// Prefix sums of the shoelace terms of a polygon's edges: C[j] = sum of edges 0..j-1.
+struct Prefix {
+  double a[kPairMax + 1], x[kPairMax + 1], y[kPairMax + 1];
+};
+inline void prefix(const Soa& p, int n, Prefix& c) {
+  double sa = 0.0, sx = 0.0, sy = 0.0;
+  c.a[0] = c.x[0] = c.y[0] = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const G3 g = piece(p.x[i], p.y[i], p.x[i + 1], p.y[i + 1]);  // x[n] = x[0] (closed)
+    sa += g.a;
+    sx += g.x;
+    sy += g.y;
+    c.a[i + 1] = sa;
+    c.x[i + 1] = sx;
+    c.y[i + 1] = sy;
+  }
+}
+// Sum of the edges from vertex s to vertex e (CCW, s in [1, n], e in [0, n-1]); wraps
+// through vertex 0 when e < s - 1, and is -(edge e) when s == e + 1.
+inline G3 chain(const Prefix& c, int s, int e, int n) {
+  const bool wrap = e < s - 1;
+  return {c.a[e] - c.a[s] + (wrap ? c.a[n] : 0.0), c.x[e] - c.x[s] + (wrap ? c.x[n] : 0.0),
+          c.y[e] - c.y[s] + (wrap ? c.y[n] : 0.0)};
+}
+
+// Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
+int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (n > kPairMax || m > kPairMax) return -1;
+  const Vec2 o = a[0];  // local origin for round-off
+  alignas(64) Soa pa, pb;
+  PairMatrix pm;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_simd >= 2) {
+    pair_setup_avx512(a, b, o, pa, pb, pm);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+  } else
+#endif
+  {
+    load(a, o, pa);
+    load(b, o, pb, false);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+    pair_matrix(pa, n, pb, m, pm);
+  }
+  pa.x[n] = pa.x[0]; pa.y[n] = pa.y[0];  // closed vertex lists for the prefix sums
+  pb.x[m] = pb.x[0]; pb.y[m] = pb.y[0];
+  if (pm.zero != 0) return -1;  // a vertex exactly on an edge line: rules of the general path
+  const std::uint32_t valid = (1u << n) - 1u;
+  std::uint64_t xm = 0;
+  for (int k = 0; k < m; ++k) {
+    const int l = (k + 1 == m) ? 0 : k + 1;
+    const std::uint32_t cb = pm.nb[k] ^ pm.nb[l];                                     // lines i crossed by b's edge k
+    const std::uint32_t ca = (pm.na[k] ^ ((pm.na[k] >> 1) | (pm.na[k] << (n - 1)))) & valid;  // a's edges i crossing line k
+    xm |= static_cast<std::uint64_t>(cb & ca) << (8 * k);
+  }
+  const std::uint64_t rest = xm & (xm - 1);
+  if (xm == 0 || rest == 0 || (rest & (rest - 1)) != 0) return -1;  // not exactly two crossings
+  int q0 = std::countr_zero(xm), q1 = std::countr_zero(rest);
+  // The entering crossing (b enters a: b_k outside line i) is P1. The other must leave,
+  // and a's signs must agree (a leaves b at P1, enters at P2); else a round-off tie.
+  const bool e0 = (pm.nb[q0 >> 3] >> (q0 & 7)) & 1u;
+  const bool e1 = (pm.nb[q1 >> 3] >> (q1 & 7)) & 1u;
+  if (e0 == e1) return -1;
+  if (!e0) std::swap(q0, q1);
+  const int k1 = q0 >> 3, i1 = q0 & 7, k2 = q1 >> 3, i2 = q1 & 7;
+  if (((pm.na[k1] >> i1) & 1u) != 0 || ((pm.na[k2] >> i2) & 1u) == 0) return -1;
+
+  // Crossing points on b's edges (same formula as the general path).
+  const int l1 = (k1 + 1 == m) ? 0 : k1 + 1, l2 = (k2 + 1 == m) ? 0 : k2 + 1;
+  const double t1 = pm.db[k1][i1] / (pm.db[k1][i1] - pm.db[l1][i1]);
+  const double t2 = pm.db[k2][i2] / (pm.db[k2][i2] - pm.db[l2][i2]);
+  const double p1x = pb.x[k1] + t1 * pb.ex[k1], p1y = pb.y[k1] + t1 * pb.ey[k1];
+  const double p2x = pb.x[k2] + t2 * pb.ex[k2], p2y = pb.y[k2] + t2 * pb.ey[k2];
+
+  // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1.
+  Prefix ca, cb;
+  prefix(pa, n, ca);
+  prefix(pb, m, cb);
+  const G3 g1 = piece(p1x, p1y, pb.x[k1 + 1], pb.y[k1 + 1]);
+  const G3 gb = chain(cb, k1 + 1, k2, m);
+  const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
+  const G3 g3 = piece(p2x, p2y, pa.x[i2 + 1], pa.y[i2 + 1]);
+  const G3 ga = chain(ca, i2 + 1, i1, n);
+  const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
+  const double a2 = ((g1.a + gb.a) + (g2.a + g3.a)) + (ga.a + g4.a);
+  const double cx = ((g1.x + gb.x) + (g2.x + g3.x)) + (ga.x + g4.x);
+  const double cy = ((g1.y + gb.y) + (g2.y + g3.y)) + (ga.y + g4.y);
+
+  const double area = 0.5 * a2;
+  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
+                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
+  if (!(area > kTouchAreaRel * size * size) || !std::isfinite(area)) return 0;
+  const double box = std::min((pa.hi_x - pa.lo_x) * (pa.hi_y - pa.lo_y), (pb.hi_x - pb.lo_x) * (pb.hi_y - pb.lo_y));
+  if (area > box * (1.0 + 1e-12)) return -1;  // cannot happen; be safe
+  const double inv = 1.0 / (3.0 * a2);
+  const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
+  finish(a, b, area, o + Vec2{cx * inv, cy * inv}, p2 - p1, 2, o + p1, o + p2, out);
+  return 1;
+}
+
+}  // namespace
+
+bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+  out = Overlap{};
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (n < 3 || m < 3 || n > N || m > N) return false;
+  const int r = two_crossings(a, b, out);
+  if (r >= 0) return r == 1;
+  return intersect_chains(a, b, out);
+}
+
+namespace detail {
+void set_overlap_simd_limit(int level) {
+  const int cpu = g_simd_cpu;
+  g_simd = (level < 0) ? cpu : std::min(level, cpu);
+#ifdef POLYDEM_HAVE_AVX2_DISPATCH
+  g_has_avx2 = g_simd >= 1;
+#endif
+}
+int overlap_simd_level() { return g_simd; }
+}  // namespace detail
 
 bool intersect_convex_reference(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
   return intersect_robust(a, b, out);

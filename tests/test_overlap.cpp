@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <iterator>
 #include <numbers>
 #include <vector>
 
@@ -399,4 +401,112 @@ TEST(Overlap, FastPathAgreesWithReference) {
     EXPECT_NEAR(norm(f.p1 - r.p1), 0.0, 1e-9);
     EXPECT_NEAR(norm(f.p2 - r.p2), 0.0, 1e-9);
   }
+}
+
+namespace {
+bool same_bits(double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; }
+bool same_bits(const Overlap& p, const Overlap& q) {
+  const double u[] = {p.area, p.centroid.x, p.centroid.y, p.p1.x, p.p1.y, p.p2.x, p.p2.y, p.normal.x,
+                      p.normal.y, p.length, p.depth, p.chord.x, p.chord.y};
+  const double v[] = {q.area, q.centroid.x, q.centroid.y, q.p1.x, q.p1.y, q.p2.x, q.p2.y, q.normal.x,
+                      q.normal.y, q.length, q.depth, q.chord.x, q.chord.y};
+  for (std::size_t k = 0; k < std::size(u); ++k)
+    if (!same_bits(u[k], v[k])) return false;
+  return p.crossings == q.crossings;
+}
+
+// Random pairs of every vertex count (3..12: both sides of the 8-vertex limit of the
+// two-crossing path) plus near-degenerate ones.
+std::vector<std::pair<Poly, Poly>> dispatch_cases() {
+  SplitMix64 rng{777};
+  std::vector<std::pair<Poly, Poly>> cases;
+  for (int it = 0; it < 4000; ++it) {
+    const Poly a = random_convex(rng, {rng.range(-50, 50), rng.range(-50, 50)}, 3 + it % 10);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.0, 2.4);
+    cases.emplace_back(a, random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, 3 + (it / 10) % 10));
+  }
+  const Poly sq = rect(0, 0, 1, 1);
+  for (double e : {0.0, 1e-17, -1e-17, 1e-13, -1e-13, 1e-9}) {
+    cases.emplace_back(sq, rect(0.3 + e, e, 1.3, 1 + e));
+    cases.emplace_back(sq, transform(sq, e, {0.2, 0.1}));
+    cases.emplace_back(sq, Poly{{0.5, 1 - 0.3 - e}, {1.5, 2}, {-0.5, 2}});
+    cases.emplace_back(sq, transform(rect(0, 0, 1, 1), 0.5, {1.0 - e, 0.0}));
+  }
+  return cases;
+}
+}  // namespace
+
+TEST(Overlap, SimdLevelsBitIdentical) {
+  // The kernel chooses SSE2 / AVX2 / AVX-512 at run time; every level must give the same
+  // bits (same IEEE operations per lane, no FMA), or results would depend on the machine.
+  const auto cases = dispatch_cases();
+  const int best = detail::overlap_simd_level();
+  std::vector<Overlap> ref(cases.size());
+  std::vector<char> hit(cases.size());
+  detail::set_overlap_simd_limit(0);
+  ASSERT_EQ(detail::overlap_simd_level(), 0);
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    hit[c] = intersect_convex(cases[c].first, cases[c].second, ref[c]);
+    Overlap r;
+    EXPECT_EQ(intersect_convex_reference(cases[c].first, cases[c].second, r), static_cast<bool>(hit[c])) << c;
+  }
+  for (int level = 1; level <= best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    ASSERT_EQ(detail::overlap_simd_level(), level);
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      Overlap o;
+      ASSERT_EQ(intersect_convex(cases[c].first, cases[c].second, o), static_cast<bool>(hit[c])) << c;
+      ASSERT_TRUE(same_bits(o, ref[c])) << "level " << level << " case " << c;
+      Overlap r0, r1;
+      detail::set_overlap_simd_limit(0);
+      intersect_convex_reference(cases[c].first, cases[c].second, r0);
+      detail::set_overlap_simd_limit(level);
+      intersect_convex_reference(cases[c].first, cases[c].second, r1);
+      ASSERT_TRUE(same_bits(r0, r1)) << "reference, level " << level << " case " << c;
+    }
+  }
+  detail::set_overlap_simd_limit(-1);
+  EXPECT_EQ(detail::overlap_simd_level(), best);
+}
+
+TEST(Overlap, TwoCrossingCasesAgreeWithReference) {
+  // Hexagons as in the benchmark: mostly two crossings, including a chain of b with no
+  // vertex (an edge of b cutting a corner of a) and the converse; compared with the
+  // reference path and the independent slow clip.
+  SplitMix64 rng{2025};
+  int two = 0, b_edge_only = 0, a_edge_only = 0;
+  for (int it = 0; it < 20000; ++it) {
+    const Poly a = random_convex(rng, {rng.range(-10, 10), rng.range(-10, 10)}, 4 + it % 5);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.2, 2.6);
+    const Poly b = random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, 3 + it % 6);
+    Overlap f, r;
+    const bool hf = intersect_convex(a, b, f), hr = intersect_convex_reference(a, b, r);
+    ASSERT_EQ(hf, hr) << it;
+    if (!hf) continue;
+    const Poly ref = slow_clip(a, b);
+    ASSERT_GE(ref.size(), 3u);
+    EXPECT_NEAR(f.area, polygon_area(ref), 1e-12) << it;
+    EXPECT_NEAR(f.area, r.area, 1e-13) << it;
+    const double ctol = 1e-11 + 1e-14 / f.area;
+    EXPECT_NEAR(f.centroid.x, r.centroid.x, ctol) << it;
+    EXPECT_NEAR(f.centroid.y, r.centroid.y, ctol) << it;
+    ASSERT_EQ(f.crossings, r.crossings) << it;
+    EXPECT_NEAR(f.depth, r.depth, 1e-10) << it;
+    EXPECT_NEAR(f.normal.x, r.normal.x, 1e-9) << it;
+    EXPECT_NEAR(f.normal.y, r.normal.y, 1e-9) << it;
+    EXPECT_NEAR(norm(f.p1 - r.p1), 0.0, 1e-9) << it;
+    EXPECT_NEAR(norm(f.p2 - r.p2), 0.0, 1e-9) << it;
+    EXPECT_NEAR(norm(f.chord - r.chord), 0.0, 1e-9) << it;
+    if (f.crossings != 2) continue;
+    ++two;
+    // Count the corner cuts: the overlap has no vertex of b / of a.
+    int nb = 0, na = 0;
+    for (auto v : b) nb += inside(a, v, 0.0);
+    for (auto v : a) na += inside(b, v, 0.0);
+    b_edge_only += nb == 0;
+    a_edge_only += na == 0;
+  }
+  EXPECT_GT(two, 5000);
+  EXPECT_GT(b_edge_only, 50);
+  EXPECT_GT(a_edge_only, 50);
 }

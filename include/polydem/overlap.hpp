@@ -64,4 +64,13 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 /// same results up to round-off, about twice as slow; for tests and debugging.
 bool intersect_convex_reference(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out);
 
+namespace detail {
+/// Testing hook: caps the SIMD level of the kernel (0 = SSE2/scalar, 1 = AVX2,
+/// 2 = AVX-512F; negative = best the CPU has, the default). Every level gives bit-identical
+/// results. Not thread-safe: call only while no kernel runs.
+void set_overlap_simd_limit(int level);
+/// SIMD level in use (after the cap).
+int overlap_simd_level();
+}  // namespace detail
+
 }  // namespace polydem
