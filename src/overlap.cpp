@@ -395,6 +395,10 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 // crossing, the edge of a it lies on. The overlap boundary then follows a's boundary from
 // one chain's end to the next chain's start (convexity: both boundaries are visited in
 // CCW order), so a's vertices inside b need no test. Divisions happen only at crossings.
+template <class Rows>
+bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out);
+
 static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
   out = Overlap{};
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
@@ -405,13 +409,22 @@ static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, O
   load(a, o, pa);
   load(b, o, pb, false);  // b's vertices are the rows of the side matrix: no padding
   if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return false;
-  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
-                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
 
   alignas(16) double db[N][NP];  // db[k][i]: vertex k of b w.r.t. edge i of a
   std::uint32_t vb[N], zb[N];
   side_matrix(pb, m, pa, n, db, vb, zb);
+  return chains_core(a, b, pa, pb, db, vb, zb, out);
+}
 
+// The chain assembly of intersect_chains from a side matrix already computed (rows: b's
+// vertices, columns: a's edges; vb, zb: masks of negative / exactly-zero entries).
+template <class Rows>
+bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  const Vec2 o = a[0];
+  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
+                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
   // Classify the edges k -> k+1 of b with bit masks: both end points inside a (whole edge
   // is a piece), both beyond one edge line of a (empty), or crossing. Only the crossing
   // edges (typically two) are clipped, so there is no data-dependent branch per edge.
@@ -829,9 +842,9 @@ inline void prefix(const Soa& p, int n, Prefix& c) {
 // Sum of the edges from vertex s to vertex e (CCW, s in [1, n], e in [0, n-1]); wraps
 // through vertex 0 when e < s - 1, and is -(edge e) when s == e + 1.
 inline G3 chain(const Prefix& c, int s, int e, int n) {
-  const bool wrap = e < s - 1;
-  return {c.a[e] - c.a[s] + (wrap ? c.a[n] : 0.0), c.x[e] - c.x[s] + (wrap ? c.x[n] : 0.0),
-          c.y[e] - c.y[s] + (wrap ? c.y[n] : 0.0)};
+  // Branch-free: the wrap adds the total (index n) or nothing (index 0, which holds 0).
+  const int w = (e < s - 1) ? n : 0;
+  return {(c.a[e] - c.a[s]) + c.a[w], (c.x[e] - c.x[s]) + c.x[w], (c.y[e] - c.y[s]) + c.y[w]};
 }
 
 // Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
@@ -865,16 +878,22 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
     xm |= static_cast<std::uint64_t>(cb & ca) << (8 * k);
   }
   const std::uint64_t rest = xm & (xm - 1);
-  if (xm == 0 || rest == 0 || (rest & (rest - 1)) != 0) return -1;  // not exactly two crossings
-  int q0 = std::countr_zero(xm), q1 = std::countr_zero(rest);
+  // Not exactly two crossings (containment, four or more, a round-off tie): the general
+  // chain assembly, on the same side matrix (no exact zeros, so its zero masks are 0).
+  static constexpr std::uint32_t kNoZeros[kPairMax] = {};
+  const auto general = [&] { return chains_core(a, b, pa, pb, pm.db, pm.nb, kNoZeros, out) ? 1 : 0; };
+  if (xm == 0 || rest == 0 || (rest & (rest - 1)) != 0) return general();
+  const int q0 = std::countr_zero(xm), q1 = std::countr_zero(rest);
   // The entering crossing (b enters a: b_k outside line i) is P1. The other must leave,
   // and a's signs must agree (a leaves b at P1, enters at P2); else a round-off tie.
-  const bool e0 = (pm.nb[q0 >> 3] >> (q0 & 7)) & 1u;
-  const bool e1 = (pm.nb[q1 >> 3] >> (q1 & 7)) & 1u;
-  if (e0 == e1) return -1;
-  if (!e0) std::swap(q0, q1);
-  const int k1 = q0 >> 3, i1 = q0 & 7, k2 = q1 >> 3, i2 = q1 & 7;
-  if (((pm.na[k1] >> i1) & 1u) != 0 || ((pm.na[k2] >> i2) & 1u) == 0) return -1;
+  // Which of the two bits enters is a coin toss for random pairs: select, do not branch.
+  const unsigned e0 = (pm.nb[q0 >> 3] >> (q0 & 7)) & 1u;
+  const unsigned e1 = (pm.nb[q1 >> 3] >> (q1 & 7)) & 1u;
+  const int sw = static_cast<int>(e0) - 1;  // 0 when bit q0 enters, -1 (all ones) otherwise
+  const int qe = q0 ^ ((q0 ^ q1) & sw), ql = q1 ^ ((q0 ^ q1) & sw);
+  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
+  const unsigned ok = (e0 ^ e1) & ~(pm.na[k1] >> i1) & (pm.na[k2] >> i2) & 1u;
+  if (!ok) return general();
 
   // Crossing points on b's edges (same formula as the general path).
   const int l1 = (k1 + 1 == m) ? 0 : k1 + 1, l2 = (k2 + 1 == m) ? 0 : k2 + 1;
