@@ -822,29 +822,76 @@ inline G3 piece(double ux, double uy, double vx, double vy) {
   return {c, (ux + vx) * c, (uy + vy) * c};
 }
 
-// Prefix sums of the shoelace terms of a polygon's edges: C[j] = sum of edges 0..j-1.
-struct Prefix {
-  double a[kPairMax + 1], x[kPairMax + 1], y[kPairMax + 1];
-};
-inline void prefix(const Soa& p, int n, Prefix& c) {
-  double sa = 0.0, sx = 0.0, sy = 0.0;
-  c.a[0] = c.x[0] = c.y[0] = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const G3 g = piece(p.x[i], p.y[i], p.x[i + 1], p.y[i + 1]);  // x[n] = x[0] (closed)
-    sa += g.a;
-    sx += g.x;
-    sy += g.y;
-    c.a[i + 1] = sa;
-    c.x[i + 1] = sx;
-    c.y[i + 1] = sy;
-  }
+// Green sums of a chain of a polygon's edges: the edges strictly between edge `from` and
+// edge `to` (CCW, cyclic), or minus edge `from` when from == to (a chain of the overlap
+// boundary with no vertex of this polygon: then the crossing points P, Q both lie on that
+// edge and piece(P, v_{from+1}) - term(from) + piece(v_from, Q) = piece(P, Q) exactly in
+// exact arithmetic). Branch-free: every edge gets the weight +1, -1 or 0 through bit
+// masks, and the 8 lanes are summed in a fixed tree order, the same on every SIMD level:
+// ((l0 + l4) + (l2 + l6)) + ((l1 + l5) + (l3 + l7)). Edge terms: c = cross(v_i, e_i) (=
+// cross(v_i, v_{i+1})), 2A = sum c, 6A x_c = sum (2 x_i + e_x,i) c.
+inline void chain_masks(int from, int to, int n, std::uint32_t& pos, std::uint32_t& neg) {
+  const bool same = from == to;
+  const int s = (from + 1 == n) ? 0 : from + 1;
+  const int len = (to - from - 1 < 0) ? to - from - 1 + n : to - from - 1;
+  const std::uint32_t low = (1u << len) - 1u;
+  const std::uint32_t rot = ((low << s) | (low >> (n - s))) & ((1u << n) - 1u);
+  pos = same ? 0u : rot;
+  neg = same ? (1u << from) : 0u;
 }
-// Sum of the edges from vertex s to vertex e (CCW, s in [1, n], e in [0, n-1]); wraps
-// through vertex 0 when e < s - 1, and is -(edge e) when s == e + 1.
-inline G3 chain(const Prefix& c, int s, int e, int n) {
-  // Branch-free: the wrap adds the total (index n) or nothing (index 0, which holds 0).
-  const int w = (e < s - 1) ? n : 0;
-  return {(c.a[e] - c.a[s]) + c.a[w], (c.x[e] - c.x[s]) + c.x[w], (c.y[e] - c.y[s]) + c.y[w]};
+
+inline double tree8(const double* l) { return ((l[0] + l[4]) + (l[2] + l[6])) + ((l[1] + l[5]) + (l[3] + l[7])); }
+
+G3 chain_sum_base(const Soa& p, int n, std::uint32_t pos, std::uint32_t neg) {
+  double la[8], lx[8], ly[8];
+  for (int i = 0; i < 8; ++i) {
+    la[i] = lx[i] = ly[i] = 0.0;
+    if (i >= n) continue;
+    const double c = p.x[i] * p.ey[i] - p.y[i] * p.ex[i];
+    const double mx = ((p.x[i] + p.x[i]) + p.ex[i]) * c, my = ((p.y[i] + p.y[i]) + p.ey[i]) * c;
+    if ((pos >> i) & 1u) {
+      la[i] = c; lx[i] = mx; ly[i] = my;
+    } else if ((neg >> i) & 1u) {
+      la[i] = 0.0 - c; lx[i] = 0.0 - mx; ly[i] = 0.0 - my;
+    }
+  }
+  return {tree8(la), tree8(lx), tree8(ly)};
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) G3 chain_sum_avx512(const Soa& p, std::uint32_t pos, std::uint32_t neg) {
+  const __m512d x = _mm512_load_pd(p.x), y = _mm512_load_pd(p.y);
+  const __m512d ex = _mm512_load_pd(p.ex), ey = _mm512_load_pd(p.ey);
+  const __m512d c = _mm512_sub_pd(_mm512_mul_pd(x, ey), _mm512_mul_pd(y, ex));
+  const __m512d mx = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(x, x), ex), c);
+  const __m512d my = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(y, y), ey), c);
+  const __m512d z = _mm512_setzero_pd();
+  const __mmask8 mp = static_cast<__mmask8>(pos), mn = static_cast<__mmask8>(neg);
+  // Lane values pos ? v : (neg ? 0 - v : +0), then the fixed tree sum.
+  G3 r;
+  double* out[3] = {&r.a, &r.x, &r.y};
+  const __m512d vs[3] = {c, mx, my};
+  for (int q = 0; q < 3; ++q) {
+    const __m512d v = _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, vs[q]), mn, z, vs[q]);
+    const __m256d t = _mm256_add_pd(_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd(v, 1));
+    const __m128d u = _mm_add_pd(_mm256_castpd256_pd128(t), _mm256_extractf128_pd(t, 1));
+    *out[q] = _mm_cvtsd_f64(_mm_add_sd(u, _mm_unpackhi_pd(u, u)));
+  }
+  return r;
+}
+#pragma GCC diagnostic pop
+#endif
+
+inline G3 chain_sum(const Soa& p, int n, int from, int to) {
+  std::uint32_t pos, neg;
+  chain_masks(from, to, n, pos, neg);
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_simd >= 2) return chain_sum_avx512(p, pos, neg);
+#endif
+  return chain_sum_base(p, n, pos, neg);
 }
 
 // Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
@@ -866,8 +913,6 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
     pair_matrix(pa, n, pb, m, pm);
   }
-  pa.x[n] = pa.x[0]; pa.y[n] = pa.y[0];  // closed vertex lists for the prefix sums
-  pb.x[m] = pb.x[0]; pb.y[m] = pb.y[0];
   if (pm.zero != 0) return -1;  // a vertex exactly on an edge line: rules of the general path
   const std::uint32_t valid = (1u << n) - 1u;
   std::uint64_t xm = 0;
@@ -903,14 +948,14 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
   const double p2x = pb.x[k2] + t2 * pb.ex[k2], p2y = pb.y[k2] + t2 * pb.ey[k2];
 
   // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1.
-  Prefix ca, cb;
-  prefix(pa, n, ca);
-  prefix(pb, m, cb);
-  const G3 g1 = piece(p1x, p1y, pb.x[k1 + 1], pb.y[k1 + 1]);
-  const G3 gb = chain(cb, k1 + 1, k2, m);
+  // (No store into the vertex arrays here: chain_sum reloads them whole, and a scalar
+  // store inside a vector just stored would defeat store-to-load forwarding.)
+  const int j2 = (i2 + 1 == n) ? 0 : i2 + 1;
+  const G3 g1 = piece(p1x, p1y, pb.x[l1], pb.y[l1]);
+  const G3 gb = chain_sum(pb, m, k1, k2);
   const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
-  const G3 g3 = piece(p2x, p2y, pa.x[i2 + 1], pa.y[i2 + 1]);
-  const G3 ga = chain(ca, i2 + 1, i1, n);
+  const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
+  const G3 ga = chain_sum(pa, n, i2, i1);
   const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
   const double a2 = ((g1.a + gb.a) + (g2.a + g3.a)) + (ga.a + g4.a);
   const double cx = ((g1.x + gb.x) + (g2.x + g3.x)) + (ga.x + g4.x);
