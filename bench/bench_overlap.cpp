@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include <boost/geometry.hpp>
@@ -126,6 +127,43 @@ void BM_OverlapPolydem(benchmark::State& st) {
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydem);
+
+// The same kernel with its run-time SIMD dispatch capped (0 = SSE2 baseline, 1 = AVX2;
+// the uncapped row above uses AVX-512 when the CPU has it). Results are bit-identical
+// across levels (tests/test_overlap.cpp, SimdLevelsBitIdentical); only the speed differs.
+void BM_OverlapPolydemSimdCap(benchmark::State& st) {
+  const Pairs& p = pairs();
+  polydem::detail::set_overlap_simd_limit(static_cast<int>(st.range(0)));
+  st.SetLabel("level " + std::to_string(polydem::detail::overlap_simd_level()));
+  polydem::Overlap ov;
+  for (auto _ : st) {
+    double acc = 0.0;
+    for (std::size_t i = 0; i < p.a.size(); ++i) {
+      polydem::intersect_convex(p.a[i], p.b[i], ov);
+      acc += ov.depth + ov.centroid.x;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  polydem::detail::set_overlap_simd_limit(-1);
+  set_counters(st, p.a.size());
+}
+BENCHMARK(BM_OverlapPolydemSimdCap)->Arg(0)->Arg(1);
+
+// The robust reference path (both side matrices, clipped-edge Green sums), for scale.
+void BM_OverlapPolydemReference(benchmark::State& st) {
+  const Pairs& p = pairs();
+  polydem::Overlap ov;
+  for (auto _ : st) {
+    double acc = 0.0;
+    for (std::size_t i = 0; i < p.a.size(); ++i) {
+      polydem::intersect_convex_reference(p.a[i], p.b[i], ov);
+      acc += ov.depth + ov.centroid.x;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  set_counters(st, p.a.size());
+}
+BENCHMARK(BM_OverlapPolydemReference);
 
 void BM_OverlapSutherlandHodgman(benchmark::State& st) {
   const Pairs& p = pairs();

@@ -1,8 +1,10 @@
 // Overlap of two convex polygons (Sec. 2 of the reference paper; model.md §2;
 // docs/geometry.md for the algorithm and every degenerate-case rule).
 //
-// Two implementations with the same contract:
-//  * Fast path (intersect_convex): one side matrix (b's vertices against a's edge lines),
+// Three paths with the same contract:
+//  * Two-crossing path (two_crossings, tried first by intersect_convex): the common case
+//    of two boundaries crossing exactly twice, branch-light (see the comment there).
+//  * Fast path (intersect_chains, the general case): one side matrix (b's vertices against a's edge lines),
 //    clipping of b's edges only, and assembly of the overlap boundary from the chains of
 //    b inside a joined by runs of a's boundary (see the comment above intersect_convex).
 //    It relies on the boundary topology, so it checks itself and hands near-tie cases
