@@ -758,6 +758,64 @@ __attribute__((target("avx512f"))) void pair_setup_avx512(std::span<const Vec2> 
 }
 #pragma GCC diagnostic pop
 
+// AVX2 level of the same idea as pair_setup_avx512: one polygon (3..8 vertices) from the
+// caller's array into structure-of-arrays with 256-bit stores only, so that the side
+// matrix's vector loads are forwarded from these stores instead of stalling on scalar
+// ones. Same values as load() for the lanes < size.
+__attribute__((target("avx2"))) void load_avx2(std::span<const Vec2> v, Vec2 o, Soa& s) {
+  const int k = static_cast<int>(v.size());
+  const double* d = &v[0].x;
+  const __m256d oo = _mm256_set_pd(o.y, o.x, o.y, o.x);
+  const __m256i iota = _mm256_set_epi64x(3, 2, 1, 0);
+  const __m256i iota_hi = _mm256_set_epi64x(7, 6, 5, 4);
+  __m256d l[4], r[4];
+  for (int q = 0; q < 4; ++q) {
+    // Masked loads: doubles past the end of the array are not read (give 0 -> junk lanes).
+    const __m256i mq = _mm256_cmpgt_epi64(_mm256_set1_epi64x(2 * k - 4 * q), iota);
+    const __m256i mr = _mm256_cmpgt_epi64(_mm256_set1_epi64x(2 * k - 2 - 4 * q), iota);
+    l[q] = _mm256_sub_pd(_mm256_maskload_pd(d + 4 * q, mq), oo);      // vertices 2q, 2q+1
+    r[q] = _mm256_sub_pd(_mm256_maskload_pd(d + 2 + 4 * q, mr), oo);  // vertices 2q+1, 2q+2
+  }
+  const __m256d x_lo = _mm256_permute4x64_pd(_mm256_unpacklo_pd(l[0], l[1]), 0xD8);
+  const __m256d y_lo = _mm256_permute4x64_pd(_mm256_unpackhi_pd(l[0], l[1]), 0xD8);
+  const __m256d x_hi = _mm256_permute4x64_pd(_mm256_unpacklo_pd(l[2], l[3]), 0xD8);
+  const __m256d y_hi = _mm256_permute4x64_pd(_mm256_unpackhi_pd(l[2], l[3]), 0xD8);
+  // Next vertex: lane i holds vertex i+1, and lane k-1 vertex 0 (closing edge).
+  const __m256d x0 = _mm256_permute4x64_pd(x_lo, 0x00), y0 = _mm256_permute4x64_pd(y_lo, 0x00);
+  const __m256i last = _mm256_set1_epi64x(k - 1);
+  const __m256d w_lo = _mm256_castsi256_pd(_mm256_cmpeq_epi64(iota, last));
+  const __m256d w_hi = _mm256_castsi256_pd(_mm256_cmpeq_epi64(iota_hi, last));
+  const __m256d xn_lo = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpacklo_pd(r[0], r[1]), 0xD8), x0, w_lo);
+  const __m256d yn_lo = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpackhi_pd(r[0], r[1]), 0xD8), y0, w_lo);
+  const __m256d xn_hi = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpacklo_pd(r[2], r[3]), 0xD8), x0, w_hi);
+  const __m256d yn_hi = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpackhi_pd(r[2], r[3]), 0xD8), y0, w_hi);
+  _mm256_store_pd(s.x, x_lo);
+  _mm256_store_pd(s.x + 4, x_hi);
+  _mm256_store_pd(s.y, y_lo);
+  _mm256_store_pd(s.y + 4, y_hi);
+  _mm256_store_pd(s.ex, _mm256_sub_pd(xn_lo, x_lo));
+  _mm256_store_pd(s.ex + 4, _mm256_sub_pd(xn_hi, x_hi));
+  _mm256_store_pd(s.ey, _mm256_sub_pd(yn_lo, y_lo));
+  _mm256_store_pd(s.ey + 4, _mm256_sub_pd(yn_hi, y_hi));
+  // Box over the lanes < k (others replaced by vertex 0).
+  const __m256i kk = _mm256_set1_epi64x(k);
+  const __m256d v_lo = _mm256_castsi256_pd(_mm256_cmpgt_epi64(kk, iota));
+  const __m256d v_hi = _mm256_castsi256_pd(_mm256_cmpgt_epi64(kk, iota_hi));
+  const __m256d xa = _mm256_blendv_pd(x0, x_lo, v_lo), xb = _mm256_blendv_pd(x0, x_hi, v_hi);
+  const __m256d ya = _mm256_blendv_pd(y0, y_lo, v_lo), yb = _mm256_blendv_pd(y0, y_hi, v_hi);
+  // Interleave min/max of x and y so one reduction does both: (minx, miny) lanes.
+  const __m256d mnx = _mm256_min_pd(xa, xb), mny = _mm256_min_pd(ya, yb);
+  const __m256d mxx = _mm256_max_pd(xa, xb), mxy = _mm256_max_pd(ya, yb);
+  __m128d a2 = _mm_min_pd(_mm256_castpd256_pd128(mnx), _mm256_extractf128_pd(mnx, 1));
+  __m128d b2 = _mm_min_pd(_mm256_castpd256_pd128(mny), _mm256_extractf128_pd(mny, 1));
+  __m128d c2 = _mm_max_pd(_mm256_castpd256_pd128(mxx), _mm256_extractf128_pd(mxx, 1));
+  __m128d d2 = _mm_max_pd(_mm256_castpd256_pd128(mxy), _mm256_extractf128_pd(mxy, 1));
+  s.lo_x = _mm_cvtsd_f64(_mm_min_sd(a2, _mm_unpackhi_pd(a2, a2)));
+  s.lo_y = _mm_cvtsd_f64(_mm_min_sd(b2, _mm_unpackhi_pd(b2, b2)));
+  s.hi_x = _mm_cvtsd_f64(_mm_max_sd(c2, _mm_unpackhi_pd(c2, c2)));
+  s.hi_y = _mm_cvtsd_f64(_mm_max_sd(d2, _mm_unpackhi_pd(d2, d2)));
+}
+
 __attribute__((target("avx2"))) void pair_matrix_avx2(const Soa& pa, int n, const Soa& pb, int m,
                                                        PairMatrix& pm) {
   const std::uint32_t valid = (1u << n) - 1u;
@@ -908,12 +966,18 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
     pair_setup_avx512(a, b, o, pa, pb, pm);
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
   } else
+  if (g_simd >= 1) {
+    load_avx2(a, o, pa);
+    load_avx2(b, o, pb);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+    pair_matrix_avx2(pa, n, pb, m, pm);
+  } else
 #endif
   {
     load(a, o, pa);
     load(b, o, pb, false);
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
-    pair_matrix(pa, n, pb, m, pm);
+    pair_matrix_base(pa, n, pb, m, pm);
   }
   if (pm.zero != 0) return -1;  // a vertex exactly on an edge line: rules of the general path
   const std::uint32_t valid = (1u << n) - 1u;
