@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -113,17 +114,20 @@ void set_counters(benchmark::State& st, std::size_t n) {
       items, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// One pass of a polydem kernel over all pairs.
+double polydem_pass(const Pairs& p, bool (*kernel)(std::span<const Vec2>, std::span<const Vec2>, polydem::Overlap&)) {
+  polydem::Overlap ov;
+  double acc = 0.0;
+  for (std::size_t i = 0; i < p.a.size(); ++i) {
+    kernel(p.a[i], p.b[i], ov);
+    acc += ov.depth + ov.centroid.x;
+  }
+  return acc;
+}
+
 void BM_OverlapPolydem(benchmark::State& st) {
   const Pairs& p = pairs();
-  polydem::Overlap ov;
-  for (auto _ : st) {
-    double acc = 0.0;
-    for (std::size_t i = 0; i < p.a.size(); ++i) {
-      polydem::intersect_convex(p.a[i], p.b[i], ov);
-      acc += ov.depth + ov.centroid.x;
-    }
-    benchmark::DoNotOptimize(acc);
-  }
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex));
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydem);
@@ -135,15 +139,7 @@ void BM_OverlapPolydemSimdCap(benchmark::State& st) {
   const Pairs& p = pairs();
   polydem::detail::set_overlap_simd_limit(static_cast<int>(st.range(0)));
   st.SetLabel("level " + std::to_string(polydem::detail::overlap_simd_level()));
-  polydem::Overlap ov;
-  for (auto _ : st) {
-    double acc = 0.0;
-    for (std::size_t i = 0; i < p.a.size(); ++i) {
-      polydem::intersect_convex(p.a[i], p.b[i], ov);
-      acc += ov.depth + ov.centroid.x;
-    }
-    benchmark::DoNotOptimize(acc);
-  }
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex));
   polydem::detail::set_overlap_simd_limit(-1);
   set_counters(st, p.a.size());
 }
@@ -152,15 +148,7 @@ BENCHMARK(BM_OverlapPolydemSimdCap)->Arg(0)->Arg(1);
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {
   const Pairs& p = pairs();
-  polydem::Overlap ov;
-  for (auto _ : st) {
-    double acc = 0.0;
-    for (std::size_t i = 0; i < p.a.size(); ++i) {
-      polydem::intersect_convex_reference(p.a[i], p.b[i], ov);
-      acc += ov.depth + ov.centroid.x;
-    }
-    benchmark::DoNotOptimize(acc);
-  }
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex_reference));
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydemReference);

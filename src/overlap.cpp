@@ -657,32 +657,6 @@ const int g_simd_cpu = 0;
 int g_simd = g_simd_cpu;
 
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx512f"))) void pair_matrix_avx512(const Soa& pa, int n, const Soa& pb, int m,
-                                                            PairMatrix& pm) {
-  const __mmask8 valid = static_cast<__mmask8>((1u << n) - 1u);
-  const __m512d ax = _mm512_loadu_pd(pa.x), ay = _mm512_loadu_pd(pa.y);
-  const __m512d ex = _mm512_loadu_pd(pa.ex), ey = _mm512_loadu_pd(pa.ey);
-  const __m512d z = _mm512_setzero_pd();
-  __mmask8 zr = 0;
-  for (int k = 0; k < m; ++k) {
-    const __m512d dx = _mm512_sub_pd(ax, _mm512_set1_pd(pb.x[k]));
-    const __m512d dy = _mm512_sub_pd(ay, _mm512_set1_pd(pb.y[k]));
-    const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(ey, dx), _mm512_mul_pd(ex, dy));
-    const __m512d va = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(pb.ex[k]), dy),
-                                     _mm512_mul_pd(_mm512_set1_pd(pb.ey[k]), dx));
-    _mm512_store_pd(pm.db[k], vb);
-    pm.nb[k] = _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_LT_OQ);
-    pm.na[k] = _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_LT_OQ);
-    zr |= _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_EQ_OQ) | _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_EQ_OQ);
-  }
-  pm.zero = zr;
-}
-
-// AVX-512 level: the polygons go straight from the caller's arrays (Vec2 = two doubles)
-// into registers (de-interleaved with permutes), so the side matrix does not reload data
-// just written by scalar stores (a store-forwarding stall). Fills pa, pb like load() for
-// the lanes < n (bit-identical values: the same subtraction of the origin, the same edge
-// differences), bounding boxes included.
 // GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
 // intrinsics (-Wuninitialized false positive) and about the ABI of the vector struct
 // returned by an always-inline helper; neither applies.
@@ -865,13 +839,6 @@ void pair_matrix_base(const Soa& pa, int n, const Soa& pb, int m, PairMatrix& pm
   pm.zero = zr & valid;
 }
 
-inline void pair_matrix(const Soa& pa, int n, const Soa& pb, int m, PairMatrix& pm) {
-#if defined(__x86_64__) && defined(__GNUC__)
-  if (g_simd >= 2) return pair_matrix_avx512(pa, n, pb, m, pm);
-  if (g_simd >= 1) return pair_matrix_avx2(pa, n, pb, m, pm);
-#endif
-  pair_matrix_base(pa, n, pb, m, pm);
-}
 
 // Green terms of a boundary piece u -> v: 2A, and 6A times the centroid.
 struct G3 {
