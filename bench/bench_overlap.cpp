@@ -114,8 +114,11 @@ void set_counters(benchmark::State& st, std::size_t n) {
       items, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-// One pass of a polydem kernel over all pairs.
-double polydem_pass(const Pairs& p, bool (*kernel)(std::span<const Vec2>, std::span<const Vec2>, polydem::Overlap&)) {
+// One pass of a polydem kernel over all pairs (the kernel a template argument: a direct
+// call, as in the contacts stage).
+using Kernel = bool (*)(std::span<const Vec2>, std::span<const Vec2>, polydem::Overlap&);
+template <Kernel kernel>
+double polydem_pass(const Pairs& p) {
   polydem::Overlap ov;
   double acc = 0.0;
   for (std::size_t i = 0; i < p.a.size(); ++i) {
@@ -127,7 +130,7 @@ double polydem_pass(const Pairs& p, bool (*kernel)(std::span<const Vec2>, std::s
 
 void BM_OverlapPolydem(benchmark::State& st) {
   const Pairs& p = pairs();
-  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex));
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass<polydem::intersect_convex>(p));
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydem);
@@ -139,7 +142,7 @@ void BM_OverlapPolydemSimdCap(benchmark::State& st) {
   const Pairs& p = pairs();
   polydem::detail::set_overlap_simd_limit(static_cast<int>(st.range(0)));
   st.SetLabel("level " + std::to_string(polydem::detail::overlap_simd_level()));
-  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex));
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass<polydem::intersect_convex>(p));
   polydem::detail::set_overlap_simd_limit(-1);
   set_counters(st, p.a.size());
 }
@@ -148,7 +151,7 @@ BENCHMARK(BM_OverlapPolydemSimdCap)->Arg(0)->Arg(1);
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {
   const Pairs& p = pairs();
-  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass(p, polydem::intersect_convex_reference));
+  for (auto _ : st) benchmark::DoNotOptimize(polydem_pass<polydem::intersect_convex_reference>(p));
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydemReference);
