@@ -932,8 +932,7 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
   if (g_simd >= 2) {
     pair_setup_avx512(a, b, o, pa, pb, pm);
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
-  } else
-  if (g_simd >= 1) {
+  } else if (g_simd >= 1) {
     load_avx2(a, o, pa);
     load_avx2(b, o, pb);
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
