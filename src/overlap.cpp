@@ -1,8 +1,10 @@
 // Overlap of two convex polygons (Sec. 2 of the reference paper; model.md §2;
 // docs/geometry.md for the algorithm and every degenerate-case rule).
 //
-// Two implementations with the same contract:
-//  * Fast path (intersect_convex): one side matrix (b's vertices against a's edge lines),
+// Three paths with the same contract:
+//  * Two-crossing path (two_crossings, tried first by intersect_convex): the common case
+//    of two boundaries crossing exactly twice, branch-light (see the comment there).
+//  * Fast path (intersect_chains, the general case): one side matrix (b's vertices against a's edge lines),
 //    clipping of b's edges only, and assembly of the overlap boundary from the chains of
 //    b inside a joined by runs of a's boundary (see the comment above intersect_convex).
 //    It relies on the boundary topology, so it checks itself and hands near-tie cases
@@ -39,6 +41,16 @@ namespace {
 
 constexpr int N = kMaxPolygonVertices;
 
+// Bit count without a library call: the library is built for the x86-64 baseline (no
+// -mpopcnt), where the builtin popcount becomes a call to libgcc's __popcountdi2. SWAR,
+// exact, the same on every path.
+inline int bitcount(std::uint32_t x) {
+  x = x - ((x >> 1) & 0x55555555u);
+  x = (x & 0x33333333u) + ((x >> 2) & 0x33333333u);
+  x = (x + (x >> 4)) & 0x0f0f0f0fu;
+  return static_cast<int>((x * 0x01010101u) >> 24);
+}
+
 // Two overlap areas below this fraction of (grain size)^2 count as touching: it is the
 // round-off level of the Green sums for touching grains (a few ulps of size^2).
 constexpr double kTouchAreaRel = 1e-13;
@@ -49,7 +61,7 @@ constexpr double kTouchAreaRel = 1e-13;
 constexpr int NP = N + 4;
 
 struct Soa {
-  alignas(16) double x[NP], y[NP];    // vertices relative to the local origin
+  alignas(64) double x[NP], y[NP];    // vertices relative to the local origin
   alignas(16) double ex[NP], ey[NP];  // edge vectors, e_i = v_{i+1} - v_i
   double lo_x, hi_x, lo_y, hi_y;
 };
@@ -105,7 +117,7 @@ inline void load(std::span<const Vec2> v, Vec2 o, Soa& s, bool pad = true) {
   s.ey[n - 1] = s.y[0] - s.y[n - 1];
 #endif
   if (pad)  // only needed for the polygon whose edges are the SIMD lanes (see NP)
-    for (int i = n; i < n + 4; ++i) s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0;
+    for (int i = n; i < std::max(n + 4, 8); ++i) s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0;
 }
 
 // d[i][k] = cross(E_k(q), p_i - q_k): >= 0 when vertex i of p is on the inner side of
@@ -137,7 +149,7 @@ __attribute__((target("avx2"))) void side_matrix_avx2(const Soa& p, int n, const
     zero[i] = zr & valid;
   }
 }
-const bool g_has_avx2 = __builtin_cpu_supports("avx2");
+bool g_has_avx2 = __builtin_cpu_supports("avx2");
 #endif
 
 inline void side_matrix(const Soa& p, int n, const Soa& q, int m, double (*d)[NP], std::uint32_t* neg,
@@ -364,7 +376,7 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   // S = (S_b - S_a) / 2: both equal the chord sum (S_a = -S_b on a closed boundary); the
   // average makes the result antisymmetric under a <-> b.
   const Vec2 s{0.5 * (gb.sx - ga.sx), 0.5 * (gb.sy - ga.sy)};
-  const int crossings = std::popcount(starts) + std::popcount(ends);
+  const int crossings = bitcount(starts) + bitcount(ends);
   Vec2 p1, p2;
   if (crossings == 2) {
     const int ks = std::countr_zero(starts), ke = std::countr_zero(ends);
@@ -385,7 +397,11 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 // crossing, the edge of a it lies on. The overlap boundary then follows a's boundary from
 // one chain's end to the next chain's start (convexity: both boundaries are visited in
 // CCW order), so a's vertices inside b need no test. Divisions happen only at crossings.
-bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+template <class Rows>
+bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out);
+
+static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
   out = Overlap{};
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n < 3 || m < 3 || n > N || m > N) return false;
@@ -395,13 +411,22 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   load(a, o, pa);
   load(b, o, pb, false);  // b's vertices are the rows of the side matrix: no padding
   if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return false;
-  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
-                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
 
   alignas(16) double db[N][NP];  // db[k][i]: vertex k of b w.r.t. edge i of a
   std::uint32_t vb[N], zb[N];
   side_matrix(pb, m, pa, n, db, vb, zb);
+  return chains_core(a, b, pa, pb, db, vb, zb, out);
+}
 
+// The chain assembly of intersect_chains from a side matrix already computed (rows: b's
+// vertices, columns: a's edges; vb, zb: masks of negative / exactly-zero entries).
+template <class Rows>
+bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  const Vec2 o = a[0];
+  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
+                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
   // Classify the edges k -> k+1 of b with bit masks: both end points inside a (whole edge
   // is a piece), both beyond one edge line of a (empty), or crossing. Only the crossing
   // edges (typically two) are clipped, so there is no data-dependent branch per edge.
@@ -509,7 +534,7 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
     }
     prev = w;
   };
-  const int chains = std::popcount(starts);
+  const int chains = bitcount(starts);
   Vec2 s_sum{}, first_s, first_e;
   int first_is = -1, prev_ie = -1;
   int k = std::countr_zero(starts);
@@ -590,6 +615,417 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   finish(a, b, area, o + Vec2{cx * inv, cy * inv}, s_sum, 2 * chains, o + first_s, o + first_e, out);
   return true;
 }
+
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// Two-crossing path (docs/geometry.md, "Two-crossing path"): the common case of two
+// polygons of at most 8 vertices whose boundaries cross exactly twice, without exact
+// zeros in the side values. Branch-light: no walk along the chains.
+//
+// One pass over b's vertices k (rows) with a's vertices/edges i in SIMD lanes gives both
+//   db[k][i] = cross(E_i(a), b_k - a_i)  (side of b's vertex k w.r.t. a's edge line i)
+//   da[k][i] = cross(E_k(b), a_i - b_k)  (side of a's vertex i w.r.t. b's edge line k)
+// sharing the differences a_i - b_k. Edge k of b and edge i of a cross properly iff b_k,
+// b_{k+1} are on different sides of line i and a_i, a_{i+1} on different sides of line k:
+// one bit (8k + i) of a 64-bit crossing matrix. With exactly two bits, the overlap
+// boundary is P1 (b enters a), b's vertices k1+1..k2, P2 (b leaves a), a's vertices
+// i2+1..i1. Its Green sums come from prefix sums of the per-edge shoelace terms of each
+// polygon, so a chain costs O(1) whatever its length (a chain of b with no vertex,
+// k1 == k2, gives the prefix difference -c_k, which is exactly what the collinear points
+// P1, P2 on edge k need). Anything else (0 or >= 4 crossings, containment, an exact zero,
+// inconsistent signs at a round-off tie, more than 8 vertices) goes to intersect_chains.
+// ---------------------------------------------------------------------------------------
+
+constexpr int kPairMax = 8;
+
+struct PairMatrix {
+  alignas(64) double db[kPairMax][kPairMax];
+  std::uint32_t nb[kPairMax];  // bit i: b's vertex k violates a's edge line i (db < 0)
+  std::uint32_t na[kPairMax];  // bit i: a's vertex i violates b's edge line k (da < 0)
+  std::uint32_t zero;          // any exact zero in either matrix (bit per lane, OR over rows)
+};
+
+// SIMD level: 0 = SSE2 (x86-64 baseline) or scalar, 1 = AVX2, 2 = AVX-512F. Every level
+// performs the same IEEE multiplications and subtractions per lane (no FMA), so all give
+// bit-identical results (tested through detail::set_overlap_simd_limit).
+#if defined(__x86_64__) && defined(__GNUC__)
+const int g_simd_cpu = __builtin_cpu_supports("avx512f") ? 2 : (__builtin_cpu_supports("avx2") ? 1 : 0);
+#else
+const int g_simd_cpu = 0;
+#endif
+int g_simd = g_simd_cpu;
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
+// intrinsics (-Wuninitialized false positive) and about the ABI of the vector struct
+// returned by an always-inline helper; neither applies.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wpsabi"
+struct Regs512 {
+  __m512d x, y, ex, ey;
+};
+// Shifted vertices, edge vectors and bounding box of one polygon (lanes >= size: junk).
+__attribute__((target("avx512f"), always_inline)) inline Regs512 get512(std::span<const Vec2> v, __m512d oo, Soa& s) {
+  const __m512i ix = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), iy = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+  const __m512i iota = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0), one = _mm512_set1_epi64(1);
+  const int k = static_cast<int>(v.size());
+  const double* d = &v[0].x;
+  const __mmask8 mlo = static_cast<__mmask8>(k >= 4 ? 0xff : (1u << (2 * k)) - 1u);
+  const __mmask8 mhi = static_cast<__mmask8>(k > 4 ? (1u << (2 * (k - 4))) - 1u : 0u);
+  const __m512d lo = _mm512_sub_pd(_mm512_maskz_loadu_pd(mlo, d), oo);
+  const __m512d hi = (k > 4) ? _mm512_sub_pd(_mm512_maskz_loadu_pd(mhi, d + 8), oo) : lo;
+  Regs512 r;
+  r.x = _mm512_permutex2var_pd(lo, ix, hi);
+  r.y = _mm512_permutex2var_pd(lo, iy, hi);
+  const __m512i nx = _mm512_add_epi64(iota, one);
+  const __m512i nxt = _mm512_maskz_mov_epi64(_mm512_cmplt_epi64_mask(nx, _mm512_set1_epi64(k)), nx);
+  r.ex = _mm512_sub_pd(_mm512_permutexvar_pd(nxt, r.x), r.x);
+  r.ey = _mm512_sub_pd(_mm512_permutexvar_pd(nxt, r.y), r.y);
+  _mm512_store_pd(s.x, r.x);
+  _mm512_store_pd(s.y, r.y);
+  _mm512_store_pd(s.ex, r.ex);
+  _mm512_store_pd(s.ey, r.ey);
+  // Box from the interleaved (x, y) lanes; lanes not loaded repeat the first two vertices.
+  const __m512d v0 = _mm512_broadcast_f64x4(_mm512_castpd512_pd256(lo));
+  const __m512d l2 = _mm512_mask_mov_pd(v0, mlo, lo), h2 = _mm512_mask_mov_pd(v0, mhi, hi);
+  const __m512d mn = _mm512_min_pd(l2, h2), mx = _mm512_max_pd(l2, h2);
+  const __m256d mn4 = _mm256_min_pd(_mm512_castpd512_pd256(mn), _mm512_extractf64x4_pd(mn, 1));
+  const __m256d mx4 = _mm256_max_pd(_mm512_castpd512_pd256(mx), _mm512_extractf64x4_pd(mx, 1));
+  const __m128d mn2 = _mm_min_pd(_mm256_castpd256_pd128(mn4), _mm256_extractf128_pd(mn4, 1));
+  const __m128d mx2 = _mm_max_pd(_mm256_castpd256_pd128(mx4), _mm256_extractf128_pd(mx4, 1));
+  s.lo_x = _mm_cvtsd_f64(mn2);
+  s.lo_y = _mm_cvtsd_f64(_mm_unpackhi_pd(mn2, mn2));
+  s.hi_x = _mm_cvtsd_f64(mx2);
+  s.hi_y = _mm_cvtsd_f64(_mm_unpackhi_pd(mx2, mx2));
+  return r;
+}
+
+// AVX-512 level: the polygons go straight from the caller's arrays (Vec2 = two doubles)
+// into registers (de-interleaved with permutes), so the side matrix does not reload data
+// just written by scalar stores (a store-forwarding stall). Fills pa, pb like load() for
+// the lanes < n (bit-identical values: the same subtraction of the origin, the same edge
+// differences), bounding boxes included.
+__attribute__((target("avx512f"))) void pair_setup_avx512(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o,
+                                                           Soa& pa, Soa& pb, PairMatrix& pm) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  const __m512d oo = _mm512_set_pd(o.y, o.x, o.y, o.x, o.y, o.x, o.y, o.x);
+  const Regs512 ra = get512(a, oo, pa);
+  get512(b, oo, pb);
+  const __mmask8 valid = static_cast<__mmask8>((1u << n) - 1u);
+  const __m512d z = _mm512_setzero_pd();
+  __mmask8 zr = 0;
+  for (int k = 0; k < m; ++k) {
+    const __m512d dx = _mm512_sub_pd(ra.x, _mm512_set1_pd(pb.x[k]));
+    const __m512d dy = _mm512_sub_pd(ra.y, _mm512_set1_pd(pb.y[k]));
+    const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(ra.ey, dx), _mm512_mul_pd(ra.ex, dy));
+    const __m512d va = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(pb.ex[k]), dy),
+                                     _mm512_mul_pd(_mm512_set1_pd(pb.ey[k]), dx));
+    _mm512_store_pd(pm.db[k], vb);
+    pm.nb[k] = _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_LT_OQ);
+    pm.na[k] = _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_LT_OQ);
+    zr |= _mm512_mask_cmp_pd_mask(valid, vb, z, _CMP_EQ_OQ) | _mm512_mask_cmp_pd_mask(valid, va, z, _CMP_EQ_OQ);
+  }
+  pm.zero = zr;
+}
+#pragma GCC diagnostic pop
+
+// AVX2 level of the same idea as pair_setup_avx512: one polygon (3..8 vertices) from the
+// caller's array into structure-of-arrays with 256-bit stores only, so that the side
+// matrix's vector loads are forwarded from these stores instead of stalling on scalar
+// ones. Same values as load() for the lanes < size.
+__attribute__((target("avx2"))) void load_avx2(std::span<const Vec2> v, Vec2 o, Soa& s) {
+  const int k = static_cast<int>(v.size());
+  const double* d = &v[0].x;
+  const __m256d oo = _mm256_set_pd(o.y, o.x, o.y, o.x);
+  const __m256i iota = _mm256_set_epi64x(3, 2, 1, 0);
+  const __m256i iota_hi = _mm256_set_epi64x(7, 6, 5, 4);
+  __m256d l[4], r[4];
+  for (int q = 0; q < 4; ++q) {
+    // Masked loads: doubles past the end of the array are not read (give 0 -> junk lanes).
+    const __m256i mq = _mm256_cmpgt_epi64(_mm256_set1_epi64x(2 * k - 4 * q), iota);
+    const __m256i mr = _mm256_cmpgt_epi64(_mm256_set1_epi64x(2 * k - 2 - 4 * q), iota);
+    l[q] = _mm256_sub_pd(_mm256_maskload_pd(d + 4 * q, mq), oo);      // vertices 2q, 2q+1
+    r[q] = _mm256_sub_pd(_mm256_maskload_pd(d + 2 + 4 * q, mr), oo);  // vertices 2q+1, 2q+2
+  }
+  const __m256d x_lo = _mm256_permute4x64_pd(_mm256_unpacklo_pd(l[0], l[1]), 0xD8);
+  const __m256d y_lo = _mm256_permute4x64_pd(_mm256_unpackhi_pd(l[0], l[1]), 0xD8);
+  const __m256d x_hi = _mm256_permute4x64_pd(_mm256_unpacklo_pd(l[2], l[3]), 0xD8);
+  const __m256d y_hi = _mm256_permute4x64_pd(_mm256_unpackhi_pd(l[2], l[3]), 0xD8);
+  // Next vertex: lane i holds vertex i+1, and lane k-1 vertex 0 (closing edge).
+  const __m256d x0 = _mm256_permute4x64_pd(x_lo, 0x00), y0 = _mm256_permute4x64_pd(y_lo, 0x00);
+  const __m256i last = _mm256_set1_epi64x(k - 1);
+  const __m256d w_lo = _mm256_castsi256_pd(_mm256_cmpeq_epi64(iota, last));
+  const __m256d w_hi = _mm256_castsi256_pd(_mm256_cmpeq_epi64(iota_hi, last));
+  const __m256d xn_lo = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpacklo_pd(r[0], r[1]), 0xD8), x0, w_lo);
+  const __m256d yn_lo = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpackhi_pd(r[0], r[1]), 0xD8), y0, w_lo);
+  const __m256d xn_hi = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpacklo_pd(r[2], r[3]), 0xD8), x0, w_hi);
+  const __m256d yn_hi = _mm256_blendv_pd(_mm256_permute4x64_pd(_mm256_unpackhi_pd(r[2], r[3]), 0xD8), y0, w_hi);
+  _mm256_store_pd(s.x, x_lo);
+  _mm256_store_pd(s.x + 4, x_hi);
+  _mm256_store_pd(s.y, y_lo);
+  _mm256_store_pd(s.y + 4, y_hi);
+  _mm256_store_pd(s.ex, _mm256_sub_pd(xn_lo, x_lo));
+  _mm256_store_pd(s.ex + 4, _mm256_sub_pd(xn_hi, x_hi));
+  _mm256_store_pd(s.ey, _mm256_sub_pd(yn_lo, y_lo));
+  _mm256_store_pd(s.ey + 4, _mm256_sub_pd(yn_hi, y_hi));
+  // Box over the lanes < k (others replaced by vertex 0).
+  const __m256i kk = _mm256_set1_epi64x(k);
+  const __m256d v_lo = _mm256_castsi256_pd(_mm256_cmpgt_epi64(kk, iota));
+  const __m256d v_hi = _mm256_castsi256_pd(_mm256_cmpgt_epi64(kk, iota_hi));
+  const __m256d xa = _mm256_blendv_pd(x0, x_lo, v_lo), xb = _mm256_blendv_pd(x0, x_hi, v_hi);
+  const __m256d ya = _mm256_blendv_pd(y0, y_lo, v_lo), yb = _mm256_blendv_pd(y0, y_hi, v_hi);
+  // Interleave min/max of x and y so one reduction does both: (minx, miny) lanes.
+  const __m256d mnx = _mm256_min_pd(xa, xb), mny = _mm256_min_pd(ya, yb);
+  const __m256d mxx = _mm256_max_pd(xa, xb), mxy = _mm256_max_pd(ya, yb);
+  __m128d a2 = _mm_min_pd(_mm256_castpd256_pd128(mnx), _mm256_extractf128_pd(mnx, 1));
+  __m128d b2 = _mm_min_pd(_mm256_castpd256_pd128(mny), _mm256_extractf128_pd(mny, 1));
+  __m128d c2 = _mm_max_pd(_mm256_castpd256_pd128(mxx), _mm256_extractf128_pd(mxx, 1));
+  __m128d d2 = _mm_max_pd(_mm256_castpd256_pd128(mxy), _mm256_extractf128_pd(mxy, 1));
+  s.lo_x = _mm_cvtsd_f64(_mm_min_sd(a2, _mm_unpackhi_pd(a2, a2)));
+  s.lo_y = _mm_cvtsd_f64(_mm_min_sd(b2, _mm_unpackhi_pd(b2, b2)));
+  s.hi_x = _mm_cvtsd_f64(_mm_max_sd(c2, _mm_unpackhi_pd(c2, c2)));
+  s.hi_y = _mm_cvtsd_f64(_mm_max_sd(d2, _mm_unpackhi_pd(d2, d2)));
+}
+
+__attribute__((target("avx2"))) void pair_matrix_avx2(const Soa& pa, int n, const Soa& pb, int m,
+                                                       PairMatrix& pm) {
+  const std::uint32_t valid = (1u << n) - 1u;
+  const __m256d z = _mm256_setzero_pd();
+  std::uint32_t zr = 0;
+  for (int k = 0; k < m; ++k) {
+    const __m256d bx = _mm256_set1_pd(pb.x[k]), by = _mm256_set1_pd(pb.y[k]);
+    const __m256d bex = _mm256_set1_pd(pb.ex[k]), bey = _mm256_set1_pd(pb.ey[k]);
+    std::uint32_t nb = 0, na = 0;
+    for (int c = 0; c < n; c += 4) {
+      const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(pa.x + c), bx);
+      const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(pa.y + c), by);
+      const __m256d vb = _mm256_sub_pd(_mm256_mul_pd(_mm256_loadu_pd(pa.ey + c), dx),
+                                       _mm256_mul_pd(_mm256_loadu_pd(pa.ex + c), dy));
+      const __m256d va = _mm256_sub_pd(_mm256_mul_pd(bex, dy), _mm256_mul_pd(bey, dx));
+      _mm256_storeu_pd(pm.db[k] + c, vb);
+      nb |= static_cast<std::uint32_t>(_mm256_movemask_pd(_mm256_cmp_pd(vb, z, _CMP_LT_OQ))) << c;
+      na |= static_cast<std::uint32_t>(_mm256_movemask_pd(_mm256_cmp_pd(va, z, _CMP_LT_OQ))) << c;
+      zr |= static_cast<std::uint32_t>(
+                _mm256_movemask_pd(_mm256_or_pd(_mm256_cmp_pd(vb, z, _CMP_EQ_OQ), _mm256_cmp_pd(va, z, _CMP_EQ_OQ))))
+            << c;
+    }
+    pm.nb[k] = nb & valid;
+    pm.na[k] = na & valid;
+  }
+  pm.zero = zr & valid;
+}
+#endif
+
+void pair_matrix_base(const Soa& pa, int n, const Soa& pb, int m, PairMatrix& pm) {
+  const std::uint32_t valid = (1u << n) - 1u;
+  std::uint32_t zr = 0;
+  for (int k = 0; k < m; ++k) {
+    std::uint32_t nb = 0, na = 0;
+    for (int i = 0; i < n; ++i) {
+      const double dx = pa.x[i] - pb.x[k], dy = pa.y[i] - pb.y[k];
+      const double vb = pa.ey[i] * dx - pa.ex[i] * dy;
+      const double va = pb.ex[k] * dy - pb.ey[k] * dx;
+      pm.db[k][i] = vb;
+      nb |= static_cast<std::uint32_t>(vb < 0.0) << i;
+      na |= static_cast<std::uint32_t>(va < 0.0) << i;
+      zr |= static_cast<std::uint32_t>(vb == 0.0 || va == 0.0) << i;
+    }
+    pm.nb[k] = nb;
+    pm.na[k] = na;
+  }
+  pm.zero = zr & valid;
+}
+
+
+// Green terms of a boundary piece u -> v: 2A, and 6A times the centroid.
+struct G3 {
+  double a = 0.0, x = 0.0, y = 0.0;
+};
+inline G3 piece(double ux, double uy, double vx, double vy) {
+  const double c = ux * vy - uy * vx;
+  return {c, (ux + vx) * c, (uy + vy) * c};
+}
+
+// Green sums of a chain of a polygon's edges: the edges strictly between edge `from` and
+// edge `to` (CCW, cyclic), or minus edge `from` when from == to (a chain of the overlap
+// boundary with no vertex of this polygon: then the crossing points P, Q both lie on that
+// edge and piece(P, v_{from+1}) - term(from) + piece(v_from, Q) = piece(P, Q) exactly in
+// exact arithmetic). Branch-free: every edge gets the weight +1, -1 or 0 through bit
+// masks, and the 8 lanes are summed in a fixed tree order, the same on every SIMD level:
+// ((l0 + l4) + (l2 + l6)) + ((l1 + l5) + (l3 + l7)). Edge terms: c = cross(v_i, e_i) (=
+// cross(v_i, v_{i+1})), 2A = sum c, 6A x_c = sum (2 x_i + e_x,i) c.
+inline void chain_masks(int from, int to, int n, std::uint32_t& pos, std::uint32_t& neg) {
+  const bool same = from == to;
+  const int s = (from + 1 == n) ? 0 : from + 1;
+  const int len = (to - from - 1 < 0) ? to - from - 1 + n : to - from - 1;
+  const std::uint32_t low = (1u << len) - 1u;
+  const std::uint32_t rot = ((low << s) | (low >> (n - s))) & ((1u << n) - 1u);
+  pos = same ? 0u : rot;
+  neg = same ? (1u << from) : 0u;
+}
+
+inline double tree8(const double* l) { return ((l[0] + l[4]) + (l[2] + l[6])) + ((l[1] + l[5]) + (l[3] + l[7])); }
+
+G3 chain_sum_base(const Soa& p, int n, std::uint32_t pos, std::uint32_t neg) {
+  double la[8], lx[8], ly[8];
+  for (int i = 0; i < 8; ++i) {
+    la[i] = lx[i] = ly[i] = 0.0;
+    if (i >= n) continue;
+    const double c = p.x[i] * p.ey[i] - p.y[i] * p.ex[i];
+    const double mx = ((p.x[i] + p.x[i]) + p.ex[i]) * c, my = ((p.y[i] + p.y[i]) + p.ey[i]) * c;
+    if ((pos >> i) & 1u) {
+      la[i] = c; lx[i] = mx; ly[i] = my;
+    } else if ((neg >> i) & 1u) {
+      la[i] = 0.0 - c; lx[i] = 0.0 - mx; ly[i] = 0.0 - my;
+    }
+  }
+  return {tree8(la), tree8(lx), tree8(ly)};
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) G3 chain_sum_avx512(const Soa& p, std::uint32_t pos, std::uint32_t neg) {
+  const __m512d x = _mm512_load_pd(p.x), y = _mm512_load_pd(p.y);
+  const __m512d ex = _mm512_load_pd(p.ex), ey = _mm512_load_pd(p.ey);
+  const __m512d c = _mm512_sub_pd(_mm512_mul_pd(x, ey), _mm512_mul_pd(y, ex));
+  const __m512d mx = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(x, x), ex), c);
+  const __m512d my = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(y, y), ey), c);
+  const __m512d z = _mm512_setzero_pd();
+  const __mmask8 mp = static_cast<__mmask8>(pos), mn = static_cast<__mmask8>(neg);
+  // Lane values pos ? v : (neg ? 0 - v : +0), then the fixed tree sum.
+  G3 r;
+  double* out[3] = {&r.a, &r.x, &r.y};
+  const __m512d vs[3] = {c, mx, my};
+  for (int q = 0; q < 3; ++q) {
+    const __m512d v = _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, vs[q]), mn, z, vs[q]);
+    const __m256d t = _mm256_add_pd(_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd(v, 1));
+    const __m128d u = _mm_add_pd(_mm256_castpd256_pd128(t), _mm256_extractf128_pd(t, 1));
+    *out[q] = _mm_cvtsd_f64(_mm_add_sd(u, _mm_unpackhi_pd(u, u)));
+  }
+  return r;
+}
+#pragma GCC diagnostic pop
+#endif
+
+inline G3 chain_sum(const Soa& p, int n, int from, int to) {
+  std::uint32_t pos, neg;
+  chain_masks(from, to, n, pos, neg);
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_simd >= 2) return chain_sum_avx512(p, pos, neg);
+#endif
+  return chain_sum_base(p, n, pos, neg);
+}
+
+// Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
+int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (n > kPairMax || m > kPairMax) return -1;
+  const Vec2 o = a[0];  // local origin for round-off
+  alignas(64) Soa pa, pb;
+  PairMatrix pm;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_simd >= 2) {
+    pair_setup_avx512(a, b, o, pa, pb, pm);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+  } else if (g_simd >= 1) {
+    load_avx2(a, o, pa);
+    load_avx2(b, o, pb);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+    pair_matrix_avx2(pa, n, pb, m, pm);
+  } else
+#endif
+  {
+    load(a, o, pa);
+    load(b, o, pb, false);
+    if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
+    pair_matrix_base(pa, n, pb, m, pm);
+  }
+  if (pm.zero != 0) return -1;  // a vertex exactly on an edge line: rules of the general path
+  const std::uint32_t valid = (1u << n) - 1u;
+  std::uint64_t xm = 0;
+  for (int k = 0; k < m; ++k) {
+    const int l = (k + 1 == m) ? 0 : k + 1;
+    const std::uint32_t cb = pm.nb[k] ^ pm.nb[l];                                     // lines i crossed by b's edge k
+    const std::uint32_t ca = (pm.na[k] ^ ((pm.na[k] >> 1) | (pm.na[k] << (n - 1)))) & valid;  // a's edges i crossing line k
+    xm |= static_cast<std::uint64_t>(cb & ca) << (8 * k);
+  }
+  const std::uint64_t rest = xm & (xm - 1);
+  // Not exactly two crossings (containment, four or more, a round-off tie): the general
+  // chain assembly, on the same side matrix (no exact zeros, so its zero masks are 0).
+  static constexpr std::uint32_t kNoZeros[kPairMax] = {};
+  const auto general = [&] { return chains_core(a, b, pa, pb, pm.db, pm.nb, kNoZeros, out) ? 1 : 0; };
+  if (xm == 0 || rest == 0 || (rest & (rest - 1)) != 0) return general();
+  const int q0 = std::countr_zero(xm), q1 = std::countr_zero(rest);
+  // The entering crossing (b enters a: b_k outside line i) is P1. The other must leave,
+  // and a's signs must agree (a leaves b at P1, enters at P2); else a round-off tie.
+  // Which of the two bits enters is a coin toss for random pairs: select, do not branch.
+  const unsigned e0 = (pm.nb[q0 >> 3] >> (q0 & 7)) & 1u;
+  const unsigned e1 = (pm.nb[q1 >> 3] >> (q1 & 7)) & 1u;
+  const int sw = static_cast<int>(e0) - 1;  // 0 when bit q0 enters, -1 (all ones) otherwise
+  const int qe = q0 ^ ((q0 ^ q1) & sw), ql = q1 ^ ((q0 ^ q1) & sw);
+  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
+  const unsigned ok = (e0 ^ e1) & ~(pm.na[k1] >> i1) & (pm.na[k2] >> i2) & 1u;
+  if (!ok) return general();
+
+  // Crossing points on b's edges (same formula as the general path).
+  const int l1 = (k1 + 1 == m) ? 0 : k1 + 1, l2 = (k2 + 1 == m) ? 0 : k2 + 1;
+  const double t1 = pm.db[k1][i1] / (pm.db[k1][i1] - pm.db[l1][i1]);
+  const double t2 = pm.db[k2][i2] / (pm.db[k2][i2] - pm.db[l2][i2]);
+  const double p1x = pb.x[k1] + t1 * pb.ex[k1], p1y = pb.y[k1] + t1 * pb.ey[k1];
+  const double p2x = pb.x[k2] + t2 * pb.ex[k2], p2y = pb.y[k2] + t2 * pb.ey[k2];
+
+  // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1.
+  // (No store into the vertex arrays here: chain_sum reloads them whole, and a scalar
+  // store inside a vector just stored would defeat store-to-load forwarding.)
+  const int j2 = (i2 + 1 == n) ? 0 : i2 + 1;
+  const G3 g1 = piece(p1x, p1y, pb.x[l1], pb.y[l1]);
+  const G3 gb = chain_sum(pb, m, k1, k2);
+  const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
+  const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
+  const G3 ga = chain_sum(pa, n, i2, i1);
+  const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
+  const double a2 = ((g1.a + gb.a) + (g2.a + g3.a)) + (ga.a + g4.a);
+  const double cx = ((g1.x + gb.x) + (g2.x + g3.x)) + (ga.x + g4.x);
+  const double cy = ((g1.y + gb.y) + (g2.y + g3.y)) + (ga.y + g4.y);
+
+  const double area = 0.5 * a2;
+  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
+                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
+  if (!(area > kTouchAreaRel * size * size) || !std::isfinite(area)) return 0;
+  const double box = std::min((pa.hi_x - pa.lo_x) * (pa.hi_y - pa.lo_y), (pb.hi_x - pb.lo_x) * (pb.hi_y - pb.lo_y));
+  if (area > box * (1.0 + 1e-12)) return -1;  // cannot happen; be safe
+  const double inv = 1.0 / (3.0 * a2);
+  const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
+  finish(a, b, area, o + Vec2{cx * inv, cy * inv}, p2 - p1, 2, o + p1, o + p2, out);
+  return 1;
+}
+
+}  // namespace
+
+bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+  out = Overlap{};
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (n < 3 || m < 3 || n > N || m > N) return false;
+  const int r = two_crossings(a, b, out);
+  if (r >= 0) return r == 1;
+  return intersect_chains(a, b, out);
+}
+
+namespace detail {
+void set_overlap_simd_limit(int level) {
+  const int cpu = g_simd_cpu;
+  g_simd = (level < 0) ? cpu : std::min(level, cpu);
+#ifdef POLYDEM_HAVE_AVX2_DISPATCH
+  g_has_avx2 = g_simd >= 1;
+#endif
+}
+int overlap_simd_level() { return g_simd; }
+}  // namespace detail
 
 bool intersect_convex_reference(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
   return intersect_robust(a, b, out);
