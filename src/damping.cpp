@@ -1,84 +1,211 @@
 #include "polydem/damping.hpp"
 
-#include <vector>
+#include <algorithm>
+#include <bit>
+#include <cstring>
 
 namespace polydem {
 
 namespace {
 
-// The stage is a Gauss-Seidel sweep: every impulse depends on the velocities left by
-// the previous one, through two divisions (velocity = r1 / dt, and the impulse), so it
-// is bound by the divider. Divisions are therefore done two lanes at a time (IEEE
-// division per lane: the same bits as the scalar code), and the inverse masses are
-// computed once per grain instead of once per contact.
 typedef double D2 __attribute__((vector_size(16)));
-
-inline D2 div2(double a, double b, double d) {
-  const D2 num = {a, b};
-  const D2 den = {d, d};
-  return num / den;
-}
 
 }  // namespace
 
-double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt) {
+void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t n = g.size();
-  // 1/m and 1/I of free grains; 0 for fixed and prescribed ones (infinite mass).
-  static thread_local std::vector<double> inv_m, inv_i;
-  inv_m.resize(n);
-  inv_i.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool free = g.motion[i] == Motion::Free;
-    inv_m[i] = free ? 1.0 / g.mass[i] : 0.0;
-    inv_i[i] = free ? 1.0 / g.inertia[i] : 0.0;
+  if (n == grains_ && keys_ == pairs.key && motion_ == g.motion) return;
+  grains_ = n;
+  keys_ = pairs.key;
+  motion_ = g.motion;
+  const std::size_t np = pairs.size();
+
+  // Gather lists: per grain, its pairs in ascending index (counting sort in key order).
+  incident_start.assign(n + 1, 0);
+  for (std::uint64_t k : keys_) {
+    ++incident_start[PairList::first(k) + 1];
+    ++incident_start[PairList::second(k) + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) incident_start[i + 1] += incident_start[i];
+  incident.resize(incident_start[n]);
+  {
+    std::vector<std::uint32_t> fill(incident_start.begin(), incident_start.end() - 1);
+    for (std::size_t p = 0; p < np; ++p) {
+      incident[fill[PairList::first(keys_[p])]++] = static_cast<std::uint32_t>(p);
+      incident[fill[PairList::second(keys_[p])]++] = static_cast<std::uint32_t>(p) | kSecond;
+    }
+  }
+
+  // Greedy colouring in key order: a pair takes the lowest colour not yet used at either
+  // of its free grains. Grains that are not free are never written by the sweep (zero
+  // inverse mass), so pairs may share them within a colour. Pairs finding no colour
+  // below kMaxColours go to the remainder, swept serially after the colours.
+  std::vector<std::uint64_t> used(n, 0);
+  std::vector<std::uint8_t> colour(np);
+  std::uint32_t count[kMaxColours + 1] = {};
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::uint32_t i = PairList::first(keys_[p]);
+    const std::uint32_t j = PairList::second(keys_[p]);
+    const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
+    const std::uint64_t taken = (fi ? used[i] : 0) | (fj ? used[j] : 0);
+    unsigned c = static_cast<unsigned>(std::countr_one(taken));
+    if (c >= kMaxColours) {
+      c = kMaxColours;
+    } else {
+      if (fi) used[i] |= std::uint64_t(1) << c;
+      if (fj) used[j] |= std::uint64_t(1) << c;
+    }
+    colour[p] = static_cast<std::uint8_t>(c);
+    ++count[c];
+  }
+  unsigned ncol = 0;
+  while (ncol < kMaxColours && count[ncol] > 0) ++ncol;  // first fit: colours 0..ncol-1
+  colour_start.assign(ncol + 2, 0);
+  for (unsigned c = 0; c < ncol; ++c) colour_start[c + 1] = colour_start[c] + count[c];
+  colour_start[ncol + 1] = colour_start[ncol] + count[kMaxColours];
+  order.resize(np);
+  {
+    std::vector<std::uint32_t> fill(colour_start.begin(), colour_start.end() - 1);
+    for (std::size_t p = 0; p < np; ++p) {
+      const unsigned c = colour[p] == kMaxColours ? ncol : colour[p];
+      order[fill[c]++] = static_cast<std::uint32_t>(p);
+    }
+  }
+  // Fixed blocks of at most kBlock pairs, never straddling a colour.
+  block_start.clear();
+  block_end.clear();
+  colour_block.assign(ncol + 2, 0);
+  for (unsigned c = 0; c <= ncol; ++c) {
+    colour_block[c] = static_cast<std::uint32_t>(block_start.size());
+    for (std::uint32_t s = colour_start[c]; s < colour_start[c + 1]; s += kBlock) {
+      block_start.push_back(s);
+      block_end.push_back(std::min(s + kBlock, colour_start[c + 1]));
+    }
+  }
+  colour_block[ncol + 1] = static_cast<std::uint32_t>(block_start.size());
+}
+
+double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& sc,
+                     bool parallel) {
+  sc.update(pairs, g);
+  const std::size_t n = g.size();
+  const double inv_dt = 1.0 / dt;
+  // Grain state of the stage, gathered once: Gear velocities r1 = v dt and w dt, centre,
+  // 1/m and 1/I of free grains (0 for fixed and prescribed ones: infinite mass).
+  std::vector<ContactSchedule::GrainState>& gs = sc.grain_state;
+  gs.resize(n);
+  const auto gather = [&](std::size_t i) {
+    ContactSchedule::GrainState& s = gs[i];
+    s.vx = g.lin[i][1].x;
+    s.vy = g.lin[i][1].y;
+    s.w = g.ang[i][1];
+    s.px = g.lin[i][0].x;
+    s.py = g.lin[i][0].y;
+    if (g.motion[i] == Motion::Free) {
+      const D2 one = {1.0, 1.0};
+      const D2 mi = {g.mass[i], g.inertia[i]};
+      const D2 inv = one / mi;
+      s.im = inv[0];
+      s.ii = inv[1];
+    } else {
+      s.im = s.ii = 0.0;
+    }
+  };
+  const auto scatter = [&](std::size_t i) {
+    if (g.motion[i] != Motion::Free) return;
+    g.lin[i][1] = Vec2{gs[i].vx, gs[i].vy};
+    g.ang[i][1] = gs[i].w;
+  };
+
+  // One block of one colour: the contacts touch distinct free grains, so the impulses of
+  // a block (and of all blocks of the colour) are independent of each other.
+  std::vector<double>& block_sum = sc.block_sum;
+  block_sum.assign(sc.block_start.size(), 0.0);
+  const auto sweep = [&](std::size_t b) {
+    double removed = 0.0;
+    for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+      const std::uint32_t p = sc.order[s];
+      if (!pairs.active[p]) continue;
+      const std::uint32_t i = PairList::first(pairs.key[p]);
+      const std::uint32_t j = PairList::second(pairs.key[p]);
+      ContactSchedule::GrainState& a = gs[i];
+      ContactSchedule::GrainState& c = gs[j];
+      const double inv_sum = a.im + c.im;
+      if (inv_sum == 0.0) continue;
+      const ContactParams& cp = table(g.material[i], g.material[j]);
+      const Vec2 pt = pairs.point[p];
+      const Vec2 li{pt.x - a.px, pt.y - a.py};
+      const Vec2 lj{pt.x - c.px, pt.y - c.py};
+      const Vec2 nrm = pairs.normal[p];
+      const Vec2 tng = perp(nrm);
+      // Lever arms and inverse masses at the contact along n and t, and the impulse per
+      // unit Gear velocity k = m gamma / (1 + m gamma dt W) = gamma / (1/m + gamma dt W)
+      // (no effective-mass division), both directions in one vector division.
+      const double ain = cross(li, nrm), ajn = cross(lj, nrm);
+      const double ait = cross(li, tng), ajt = cross(lj, tng);
+      const double wn = inv_sum + ain * ain * a.ii + ajn * ajn * c.ii;
+      const double wt = inv_sum + ait * ait * a.ii + ajt * ajt * c.ii;
+      const D2 gam = {cp.gamma_n, cp.gamma_t};
+      const D2 den = {inv_sum + cp.gamma_n * dt * wn, inv_sum + cp.gamma_t * dt * wt};
+      const D2 k = gam / den;
+      double jn = 0.0, jt = 0.0;
+      // J = -k u dt with u dt the relative Gear velocity along e; the velocity change
+      // of each grain is J/m (J l x e / I), times dt for the Gear state.
+      const auto impulse = [&](Vec2 e, double ai, double aj, double w, double kk) {
+        const double us = (a.vx - c.vx) * e.x + (a.vy - c.vy) * e.y + a.w * ai - c.w * aj;
+        const double J = -kk * us;
+        const double u = us * inv_dt;
+        // Kinetic energy change of an impulse J at relative velocity u: J u + J^2 W / 2.
+        removed -= J * u + 0.5 * J * J * w;
+        const double jd = J * dt;
+        if (a.im != 0.0) {
+          a.vx += e.x * (jd * a.im);
+          a.vy += e.y * (jd * a.im);
+          a.w += ai * (jd * a.ii);
+        }
+        if (c.im != 0.0) {
+          c.vx -= e.x * (jd * c.im);
+          c.vy -= e.y * (jd * c.im);
+          c.w -= aj * (jd * c.ii);
+        }
+        return J;
+      };
+      if (cp.gamma_n > 0.0) jn = impulse(nrm, ain, ajn, wn, k[0]);
+      if (cp.gamma_t > 0.0) jt = impulse(tng, ait, ajt, wt, k[1]);
+      pairs.history[p].fn_visc = jn * inv_dt;
+      pairs.history[p].ft_visc = jt * inv_dt;
+    }
+    block_sum[b] = removed;
+  };
+
+  const std::size_t ncol = sc.colours();
+#ifdef POLYDEM_HAVE_OPENMP
+  if (parallel) {
+    const std::ptrdiff_t nn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel
+    {
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < nn; ++i) gather(static_cast<std::size_t>(i));
+      for (std::size_t c = 0; c < ncol; ++c) {
+        const std::ptrdiff_t b0 = sc.colour_block[c], b1 = sc.colour_block[c + 1];
+#pragma omp for schedule(static)
+        for (std::ptrdiff_t b = b0; b < b1; ++b) sweep(static_cast<std::size_t>(b));
+      }
+#pragma omp single
+      for (std::size_t b = sc.colour_block[ncol]; b < sc.colour_block[ncol + 1]; ++b) sweep(b);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < nn; ++i) scatter(static_cast<std::size_t>(i));
+    }
+  } else
+#endif
+  {
+    (void)parallel;
+    for (std::size_t i = 0; i < n; ++i) gather(i);
+    for (std::size_t b = 0; b < sc.block_start.size(); ++b) sweep(b);
+    for (std::size_t i = 0; i < n; ++i) scatter(i);
   }
   double removed = 0.0;
-  for (std::size_t p = 0; p < pairs.size(); ++p) {
-    if (!pairs.active[p]) continue;
-    const std::uint32_t i = PairList::first(pairs.key[p]);
-    const std::uint32_t j = PairList::second(pairs.key[p]);
-    const ContactParams& cp = table(g.material[i], g.material[j]);
-    const double bi_inv_m = inv_m[i], bi_inv_i = inv_i[i];
-    const double bj_inv_m = inv_m[j], bj_inv_i = inv_i[j];
-    const double inv_sum = bi_inv_m + bj_inv_m;
-    if (inv_sum == 0.0) continue;
-    const double m_eff = 1.0 / inv_sum;
-    const Vec2 li = pairs.point[p] - g.lin[i][0];
-    const Vec2 lj = pairs.point[p] - g.lin[j][0];
-    const Vec2 nrm = pairs.normal[p];
-    const Vec2 dirs[2] = {nrm, perp(nrm)};
-    const double gammas[2] = {cp.gamma_n, cp.gamma_t};
-    double J_of[2] = {0.0, 0.0};
-    bool set[2] = {false, false};
-    for (int k = 0; k < 2; ++k) {
-      if (gammas[k] <= 0.0) continue;
-      const Vec2 e = dirs[k];
-      // Velocities from the Gear state: r1 = v dt.
-      const D2 vli = div2(g.lin[i][1].x, g.lin[i][1].y, dt);
-      const D2 vlj = div2(g.lin[j][1].x, g.lin[j][1].y, dt);
-      const D2 w2 = div2(g.ang[i][1], g.ang[j][1], dt);
-      const Vec2 vi = Vec2{vli[0], vli[1]} + cross(w2[0], li);
-      const Vec2 vj = Vec2{vlj[0], vlj[1]} + cross(w2[1], lj);
-      const double u = dot(vi - vj, e);
-      const double ai = cross(li, e), aj = cross(lj, e);
-      const double w = inv_sum + ai * ai * bi_inv_i + aj * aj * bj_inv_i;
-      const double c = m_eff * gammas[k] * dt;  // Eq. (5) impulse per unit velocity
-      const double x = c * w;
-      const double J = -c * u / (1.0 + x);
-      // Kinetic energy change of an impulse J at relative velocity u: J u + J^2 W / 2.
-      removed -= J * u + 0.5 * J * J * w;
-      const Vec2 imp = e * J;
-      g.lin[i][1] += imp * (bi_inv_m * dt);
-      g.ang[i][1] += ai * J * bi_inv_i * dt;
-      g.lin[j][1] -= imp * (bj_inv_m * dt);
-      g.ang[j][1] -= aj * J * bj_inv_i * dt;
-      J_of[k] = J;
-      set[k] = true;
-    }
-    const D2 visc = div2(J_of[0], J_of[1], dt);
-    pairs.history[p].fn_visc = set[0] ? visc[0] : 0.0;
-    pairs.history[p].ft_visc = set[1] ? visc[1] : 0.0;
-  }
+  for (double s : block_sum) removed += s;
   return removed;
 }
 

@@ -230,20 +230,33 @@ void World::contacts_stage() {
 }
 
 void World::accumulate_stage() {
-  // Serial, in key order: a fixed summation order per grain is what makes the forces
-  // bit-identical for every thread count.
-  const std::size_t np = pairs.size();
-  for (std::size_t p = 0; p < np; ++p) {
-    if (!pairs.active[p]) continue;
-    const std::uint32_t i = PairList::first(pairs.key[p]);
-    const std::uint32_t j = PairList::second(pairs.key[p]);
-    const Vec2 f = pairs.force[p];
-    const Vec2 c = pairs.point[p];
-    grains.force[i] += f;
-    grains.torque[i] += cross(c - grains.position(i), f);
-    grains.force[j] -= f;
-    grains.torque[j] -= cross(c - grains.position(j), f);
-  }
+  // Per grain, its pairs in key order (ContactSchedule::incident): each grain sums its
+  // own contacts in a fixed order, so the forces are bit-identical for every thread
+  // count (and to a serial sweep over the pairs in key order).
+  schedule_.update(pairs, grains);
+  const ContactSchedule& sc = schedule_;
+  for_index(static_cast<std::ptrdiff_t>(grains.size()), parallel(), [&](std::ptrdiff_t gi) {
+    const std::size_t i = static_cast<std::size_t>(gi);
+    const Vec2 x = grains.position(i);
+    Vec2 force = grains.force[i];
+    double torque = grains.torque[i];
+    for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
+      const std::uint32_t e = sc.incident[q];
+      const std::uint32_t p = e & ~ContactSchedule::kSecond;
+      if (!pairs.active[p]) continue;
+      const Vec2 f = pairs.force[p];
+      const Vec2 c = pairs.point[p];
+      if (e & ContactSchedule::kSecond) {
+        force -= f;
+        torque -= cross(c - x, f);
+      } else {
+        force += f;
+        torque += cross(c - x, f);
+      }
+    }
+    grains.force[i] = force;
+    grains.torque[i] = torque;
+  });
 }
 
 void World::external_stage() {
@@ -311,7 +324,7 @@ void World::correct() {
 }
 
 void World::dissipate() {
-  double removed = damp_contacts(grains, pairs, table_, settings_.dt);
+  double removed = damp_contacts(grains, pairs, table_, settings_.dt, schedule_, parallel());
   for (auto& load : loads) removed += load->dissipate(*this);
   energies.dissipated_damping += removed;
 }

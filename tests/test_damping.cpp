@@ -1,8 +1,19 @@
 // The damping stage (damping.hpp): Eq. (5) integrated by backward Euler per contact.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstring>
 
+#ifdef POLYDEM_HAVE_OPENMP
+#include <omp.h>
+#endif
+
+#include "polydem/damping.hpp"
+#include "polydem/polygon.hpp"
+#include "polydem/state_hash.hpp"
+#include "polydem/voronoi.hpp"
 #include "polydem/world.hpp"
 #include "test_support.hpp"
 
@@ -82,4 +93,109 @@ TEST(Damping, ImpulseConvergesToEquationFiveForce) {
     // Normal from j (right) to i (left) is -x; u is along x: the force along n is +m gamma u.
     EXPECT_NEAR(-got, expect, 2.0 * p.gamma * p.w.dt() * std::fabs(expect)) << dt_ts;
   }
+}
+
+namespace {
+
+// A dense Voronoi packing (exact tessellation enlarged by 1.0005, as in the whole-step
+// benchmark) with random grain velocities, a few fixed grains on the left edge, and
+// every OpenMP region open (parallel_min_grains = 0). 40 x 40 grains give ~5000
+// candidates, several sweep blocks per colour, so two threads really share the colours.
+World dense_world() {
+  VoronoiOptions o;
+  o.nx = o.ny = 40;
+  o.width = o.height = 0.04;
+  o.seed = 3;
+  o.shrink = 1.0;
+  std::vector<std::vector<Vec2>> polys = generate_voronoi(o).grains;
+  for (auto& p : polys) {
+    const Vec2 c = polygon_centroid(p);
+    for (Vec2& v : p) v = c + (v - c) * 1.0005;
+  }
+  Material m = test::elastic_material(1e8, 0.3);
+  const double ts = std::sqrt(m.density * 1e-6 / m.contact.kn);
+  m.contact.gamma_n = 10.0 / ts;
+  m.contact.gamma_t = 0.33 * m.contact.gamma_n;
+  const double dt = 0.03 * ts;
+  test::SplitMix rng(11);
+  Grains g;
+  for (const auto& p : polys) {
+    const Vec2 c = polygon_centroid(p);
+    const Motion mo = c.x < 0.002 ? Motion::Fixed : Motion::Free;
+    const Vec2 v{rng.uniform(-1e-3, 1e-3), rng.uniform(-1e-3, 1e-3)};
+    g.add(p, m.density, 0, mo, mo == Motion::Free ? v : Vec2{}, mo == Motion::Free ? rng.uniform(-1.0, 1.0) : 0.0, dt);
+  }
+  WorldSettings ws;
+  ws.dt = dt;
+  ws.parallel_min_grains = 0;
+  return World(std::move(g), {m}, ws);
+}
+
+}  // namespace
+
+TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
+  World w = dense_world();
+  ContactSchedule sc;
+  sc.update(w.pairs, w.grains);
+  ASSERT_GT(sc.colours(), 1u);
+  EXPECT_EQ(sc.order.size(), w.pairs.size());
+  std::vector<int> seen(w.pairs.size(), 0);
+  for (std::size_t c = 0; c < sc.colours(); ++c) {
+    std::vector<int> owner(w.grains.size(), 0);
+    for (std::uint32_t s = sc.colour_start[c]; s < sc.colour_start[c + 1]; ++s) {
+      const std::uint32_t p = sc.order[s];
+      ++seen[p];
+      if (s > sc.colour_start[c]) {
+        EXPECT_LT(sc.order[s - 1], p) << "key order within a colour";
+      }
+      for (std::uint32_t k : {PairList::first(w.pairs.key[p]), PairList::second(w.pairs.key[p])})
+        if (w.grains.motion[k] == Motion::Free) EXPECT_EQ(owner[k]++, 0) << "colour " << c << " grain " << k;
+    }
+  }
+  for (std::uint32_t s = sc.colour_start[sc.colours()]; s < sc.order.size(); ++s) ++seen[sc.order[s]];
+  for (int v : seen) EXPECT_EQ(v, 1);
+  // Per-grain gather lists: every pair appears once at each of its grains, ascending.
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < w.grains.size(); ++i)
+    for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
+      const std::uint32_t e = sc.incident[q];
+      const std::uint32_t p = e & ~ContactSchedule::kSecond;
+      const std::uint64_t key = w.pairs.key[p];
+      EXPECT_EQ((e & ContactSchedule::kSecond) ? PairList::second(key) : PairList::first(key), i);
+      if (q > sc.incident_start[i]) EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
+      ++total;
+    }
+  EXPECT_EQ(total, 2 * w.pairs.size());
+}
+
+TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
+  // The damping sweep (colours) and the accumulate stage (gather lists) run on the
+  // OpenMP threads here; the state, the viscous forces and the books must not change.
+  const auto run = [](int threads) {
+#ifdef POLYDEM_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    World w = dense_world();
+    w.run(30);
+    EXPECT_GT(w.pairs.active_count(), 2000u);
+    EXPECT_GT(w.energies.dissipated_damping, 0.0);
+    std::uint64_t visc = 0;
+    for (const ContactHistory& h : w.pairs.history) {
+      std::uint64_t a, b;
+      std::memcpy(&a, &h.fn_visc, 8);
+      std::memcpy(&b, &h.ft_visc, 8);
+      visc = visc * 1000003u ^ a ^ (b << 1);
+    }
+    return std::array<std::uint64_t, 3>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
+  };
+  const auto one = run(1);
+  const auto two = run(2);
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+  EXPECT_EQ(one[0], two[0]);
+  EXPECT_EQ(one[1], two[1]);
+  EXPECT_EQ(one[2], two[2]);
 }

@@ -15,19 +15,74 @@
 //   J  = -m gamma dt u / (1 + x)                            (impulse on i along e)
 //
 // For small x this is the impulse of Eq. (5)'s force over the step, -m gamma u dt; for
-// any x it removes kinetic energy, so the stage is unconditionally stable. Contacts are
-// visited in key order (Gauss-Seidel), so the result is deterministic and independent
-// of threads. The boundary damping of Eq. (5) is handled by the external loads'
-// dissipate() hook in the same way.
+// any x it removes kinetic energy, so the stage is unconditionally stable.
+//
+// Order (Gauss-Seidel): each impulse sees the velocities left by the previous ones.
+// The contacts are visited colour by colour (ContactSchedule): a greedy colouring of the
+// candidate pairs in key order, so that two pairs of one colour never share a grain.
+// Within a colour the impulses are independent of each other, so they can run in any
+// order and on any number of threads with the same bits; colours run in fixed order.
+// The result is deterministic and independent of threads. The boundary damping of
+// Eq. (5) is handled by the external loads' dissipate() hook in the same way.
+#include <cstdint>
+#include <vector>
+
 #include "polydem/grains.hpp"
 #include "polydem/material.hpp"
 #include "polydem/pair_list.hpp"
 
 namespace polydem {
 
+/// Orders derived from the candidate pair list, rebuilt only when the list changes
+/// (Verlet rebuilds): the colour order of the damping sweep and, per grain, its pairs in
+/// key order (the accumulate stage's gather list). Both are functions of the keys alone,
+/// hence of neither threads nor timing.
+class ContactSchedule {
+ public:
+  /// Rebuilds the orders if the pair keys, the number of grains or the grains' motion
+  /// changed since the last call (compared against copies: safe against any change).
+  void update(const PairList& pairs, const Grains& g);
+
+  /// Pair indices grouped by colour, ascending within a colour; colour c < colours() is
+  /// order[colour_start[c] .. colour_start[c+1]). Segment colours() (the last) holds the
+  /// pairs that found no colour below kMaxColours; it is swept serially, after the rest.
+  /// Two pairs of one colour never share a free grain.
+  std::vector<std::uint32_t> order;
+  std::vector<std::uint32_t> colour_start;
+  /// Fixed blocks of the colour order (at most kBlock pairs, never straddling colours)
+  /// for deterministic partial sums: block b is order[block_start[b] .. block_end[b]);
+  /// the blocks of segment c are [colour_block[c], colour_block[c+1]).
+  std::vector<std::uint32_t> block_start, block_end;
+  std::vector<std::uint32_t> colour_block;
+  /// Per grain, its pairs in ascending index: incident[incident_start[i] ..
+  /// incident_start[i+1]); bit 31 set when the grain is the pair's second grain (j).
+  std::vector<std::uint32_t> incident;
+  std::vector<std::uint32_t> incident_start;
+  static constexpr std::uint32_t kSecond = 0x80000000u;
+  static constexpr unsigned kMaxColours = 63;  ///< colour 63 is the serial remainder
+  static constexpr std::uint32_t kBlock = 128;
+  std::size_t colours() const { return colour_start.size() < 2 ? 0 : colour_start.size() - 2; }
+
+  /// Scratch of damp_contacts (not part of the orders): per grain, the Gear velocities,
+  /// centre and inverse masses, one cache line each; per block, the energy removed.
+  struct alignas(64) GrainState {
+    double vx, vy, w, px, py, im, ii;
+  };
+  std::vector<GrainState> grain_state;
+  std::vector<double> block_sum;
+
+ private:
+  std::vector<std::uint64_t> keys_;
+  std::vector<Motion> motion_;
+  std::size_t grains_ = std::size_t(-1);
+};
+
 /// Applies the contact damping impulses to the Gear velocities of `g` for all active
 /// pairs, stores each contact's mean viscous force (J/dt) in its history, and returns
-/// the kinetic energy removed [J/m].
-double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt);
+/// the kinetic energy removed [J/m]. `schedule` must be up to date for `pairs`
+/// (ContactSchedule::update; called here). With `parallel`, the colours' impulses run on
+/// the OpenMP threads; the result is bit-identical either way.
+double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& schedule,
+                     bool parallel = false);
 
 }  // namespace polydem

@@ -11,6 +11,7 @@
 
 #include "polydem/broadphase.hpp"
 #include "polydem/contact_law.hpp"
+#include "polydem/damping.hpp"
 #include "polydem/energy.hpp"
 #include "polydem/grains.hpp"
 #include "polydem/material.hpp"
@@ -130,6 +131,8 @@ class World {
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
+  // Orders derived from the pair list (damping colours, per-grain gather lists).
+  ContactSchedule schedule_;
   // Work books: external force/torque of the step and the state at its start.
   std::vector<Vec2> ext_force_, start_position_;
   std::vector<double> ext_torque_, start_angle_;
