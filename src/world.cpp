@@ -230,12 +230,28 @@ void World::contacts_stage() {
 }
 
 void World::accumulate_stage() {
-  // Per grain, its pairs in key order (ContactSchedule::incident): each grain sums its
-  // own contacts in a fixed order, so the forces are bit-identical for every thread
-  // count (and to a serial sweep over the pairs in key order).
+  // Every grain sums its contacts in key order, so the forces are bit-identical for every
+  // thread count. One thread streams through the pairs in key order; threads gather per
+  // grain from its pairs in key order (ContactSchedule::incident): the same additions in
+  // the same order per grain, without two threads writing one grain.
+  const std::size_t np = pairs.size();
+  if (!parallel()) {
+    for (std::size_t p = 0; p < np; ++p) {
+      if (!pairs.active[p]) continue;
+      const std::uint32_t i = PairList::first(pairs.key[p]);
+      const std::uint32_t j = PairList::second(pairs.key[p]);
+      const Vec2 f = pairs.force[p];
+      const Vec2 c = pairs.point[p];
+      grains.force[i] += f;
+      grains.torque[i] += cross(c - grains.position(i), f);
+      grains.force[j] -= f;
+      grains.torque[j] -= cross(c - grains.position(j), f);
+    }
+    return;
+  }
   schedule_.update(pairs, grains);
   const ContactSchedule& sc = schedule_;
-  for_index(static_cast<std::ptrdiff_t>(grains.size()), parallel(), [&](std::ptrdiff_t gi) {
+  for_index(static_cast<std::ptrdiff_t>(grains.size()), true, [&](std::ptrdiff_t gi) {
     const std::size_t i = static_cast<std::size_t>(gi);
     const Vec2 x = grains.position(i);
     Vec2 force = grains.force[i];
@@ -244,15 +260,12 @@ void World::accumulate_stage() {
       const std::uint32_t e = sc.incident[q];
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
       if (!pairs.active[p]) continue;
-      const Vec2 f = pairs.force[p];
-      const Vec2 c = pairs.point[p];
-      if (e & ContactSchedule::kSecond) {
-        force -= f;
-        torque -= cross(c - x, f);
-      } else {
-        force += f;
-        torque += cross(c - x, f);
-      }
+      // j receives -f: adding the negated force is exactly subtracting it (IEEE), and
+      // avoids an unpredictable branch.
+      const double sign = (e & ContactSchedule::kSecond) ? -1.0 : 1.0;
+      const Vec2 f = pairs.force[p] * sign;
+      force += f;
+      torque += cross(pairs.point[p] - x, f);
     }
     grains.force[i] = force;
     grains.torque[i] = torque;
