@@ -28,9 +28,10 @@ if(POLYDEM_SLOW_TEST_SOURCES)
   add_dependencies(polydem_slow_tests polydem)
 endif()
 
-# MPI sweep: mpirun -n 2 polydem sweep == serial (tests/mpi_sweep.sh), only when mpirun exists.
+# MPI sweep: mpirun -n 2 polydem sweep == serial (tests/mpi_sweep.sh), only when polydem is
+# built with MPI and mpirun exists (without MPI every rank runs every unit: the test fails).
 find_program(MPIRUN mpirun)
-if(MPIRUN)
+if(MPIRUN AND POLYDEM_MPI AND MPI_CXX_FOUND)
   add_test(NAME sweep_mpi COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep.sh ${MPIRUN} $<TARGET_FILE:polydem>
     ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_sweep_tmp/mpi)
   set_tests_properties(sweep_mpi PROPERTIES LABELS fast TIMEOUT 300)
