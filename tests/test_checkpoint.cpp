@@ -371,9 +371,13 @@ TEST(Cli, ResumeAfterKillOrSignalGivesTheUninterruptedHash) {
   ASSERT_EQ(sh(exe + "-o " + b + " --resume > " + (dir / "b2.log").string()), 0);
   EXPECT_EQ(hash_line(dir / "b2.log"), a);
 
-  // C: SIGTERM mid-run -> final checkpoint, exit 143; --resume completes it.
+  // C: SIGTERM mid-run -> final checkpoint, exit 143; --resume completes it. The signal
+  // is sent once run.json exists (the handlers are installed before it is written): a
+  // fixed delay alone raced with a slow start (sanitizer build on a loaded machine), and a
+  // SIGTERM before the handlers also gives 143, by the default action, without checkpoint.
   const std::string c = (dir / "c").string();
-  const int rc = sh("sh -c '" + exe + "-o " + c + " > /dev/null 2>&1 & p=$!; sleep 0.3; kill -TERM $p; wait $p'");
+  const int rc = sh("sh -c '" + exe + "-o " + c + " > /dev/null 2>&1 & p=$!; i=0; while [ ! -e " + c +
+                    "/run.json ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i+1)); done; sleep 0.3; kill -TERM $p; wait $p'");
   if (rc == 143) {
     EXPECT_NE(slurp(dir / "c" / "run.json").find("\"status\": \"interrupted\""), std::string::npos);
     ASSERT_EQ(sh(exe + "-o " + c + " --resume > " + (dir / "c.log").string()), 0);
