@@ -309,6 +309,11 @@ Scene load_scene_from_string(const std::string& text, const std::string& path, c
                        "no free grain, so t_s is undefined: give simulation.dt [s]");
     sc.dt_factor = dt_factor_given.value_or(dt_default_factor);
     sc.settings.dt = sc.dt_factor * sc.t_s;
+    // A tiny dt_factor (5e-324) underflows to dt = 0 (found by fuzzing): refuse it here,
+    // not with the World's std::invalid_argument.
+    if (!(sc.settings.dt > 0.0) || !std::isfinite(sc.settings.dt))
+      throw InputError(sc.path, sim ? sim->line("dt_factor") : 1, "simulation.dt_factor",
+                       "dt = dt_factor * t_s = " + Tab::fmt(sc.settings.dt) + " s is not a positive finite time step");
   }
   if (duration) {
     const double n = *duration / sc.settings.dt;

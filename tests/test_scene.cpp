@@ -162,6 +162,8 @@ TEST(Scene, MalformedScenesAreRefusedWithFileLineAndKey) {
       {"bad_motion", sim + grain + "motion = \"floating\"\n", 6, "grain[0].motion"},
       {"dt_above_critical", "[simulation]\ndt = 1e-4\nsteps = 10\n" + grain, 2, "simulation.dt"},
       {"dt_factor_above_critical", "[simulation]\nsteps = 10\ndt_factor = 2.0\n" + grain, 3, "simulation.dt_factor"},
+      // Fuzzing finding: dt_factor * t_s underflowed to 0 and the World threw std::invalid_argument.
+      {"dt_factor_underflows", "[simulation]\nsteps = 10\ndt_factor = 5e-324\n" + grain, 3, "simulation.dt_factor"},
       {"both_dt_and_factor", "[simulation]\ndt = 1e-7\ndt_factor = 0.05\nsteps = 10\n" + grain, 3,
        "simulation.dt_factor"},
       {"no_length", "[simulation]\ndt = 1e-7\n" + grain, 1, "simulation"},
