@@ -107,6 +107,16 @@ ExperimentConfig load_experiment_from_string(const std::string& text, const std:
   c.path.min_hold = min_hold_ts * ts;
   c.path.max_hold = max_hold_ts * ts;
   c.path.kn = kn;
+  // t0 / dt steps per ramp, bounded like a scene's steps; a tiny dt_factor made the
+  // default record_every below overflow the integer conversion (found by fuzzing).
+  if (const double ramp_steps = c.t0 / c.scene.settings.dt; !(ramp_steps <= 1e12)) {
+    const std::string why = "the ramp t0 = t0_over_ts * t_s is more than 1e12 time steps (t0 / dt = " +
+                            Tab::fmt(ramp_steps) + ")";
+    if (auto t = top.table("loading"); t && t->has("t0_over_ts")) t->fail("t0_over_ts", why);
+    if (auto t = top.table("simulation"); t && t->has("dt_factor")) t->fail("dt_factor", why);
+    if (auto t = top.table("simulation"); t && t->has("dt")) t->fail("dt", why);
+    throw InputError(c.scene.path, 1, "loading.t0_over_ts", why);
+  }
   if (c.path.record_every == 0)
     c.path.record_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(c.t0 / c.scene.settings.dt / 50.0));
 

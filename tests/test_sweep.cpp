@@ -129,6 +129,21 @@ TEST(SweepConfig, Errors) {
   EXPECT_NE(err("bogus = 1").find("unknown key"), std::string::npos);
 }
 
+TEST(ExperimentConfig, RampOfMoreThan1e12StepsIsRefused) {
+  // Fuzzing finding: with dt_factor = 5e-162 the default record_every (t0 / dt / 50)
+  // overflowed the double -> uint64 conversion (undefined behaviour).
+  const std::string text = "[simulation]\ndt_factor = 5e-162\n[sample]\nnx = 4\n";
+  try {
+    (void)load_experiment_from_string(text, "x.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "simulation.dt_factor") << e.what();
+    EXPECT_EQ(e.line(), 2) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than 1e12 time steps"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW((void)load_experiment_from_string("[simulation]\ndt_factor = 0.03\n[sample]\nnx = 4\n", "x.toml"));
+}
+
 TEST(SweepMerge, Statistics) {
   const MeanErr m = mean_err({1.0, 2.0, 3.0});
   EXPECT_DOUBLE_EQ(m.mean, 2.0);
