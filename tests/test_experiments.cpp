@@ -221,10 +221,13 @@ TEST(Experiments, BiaxialCurveMatchesReferenceAndIsPhysical) {
   ASSERT_GE(got.size(), 4u);
 
   // --- Against the reference. Peak q/p exact to the stage (same stage count); strains to
-  // 1 % of the stage's strain vector |(eps_v, eps_gamma)| (relative error of eps_v alone is
-  // meaningless where it crosses zero). The run is deterministic, so on the machine that
-  // produced the reference the match is exact; 1 % admits the compiler/libm differences
-  // of another platform, which the chaotic dynamics amplify from round-off.
+  // 3.5 % of the stage's strain vector |(eps_v, eps_gamma)| (relative error of eps_v alone is
+  // meaningless where it crosses zero). Why 3.5 %: the dynamics is chaotic, so round-off
+  // moves the curve. Moving the sample's `shrink` by 1-2 ulp (round-off level input)
+  // moves these strains by up to 1.7 % (scripts/regenerate-references.sh --spread, docs/testing.md);
+  // so does any change of the order of floating-point operations (a new overlap kernel
+  // moved them by 1.3 %). The tolerance is twice that spread: larger deviations are a change
+  // of the model, not of round-off.
   EXPECT_EQ(run["status"], "failed");
   EXPECT_DOUBLE_EQ(run["peak_q_over_p"].get<double>(), ref["peak_q_over_p"].get<double>());
   const auto& rs = ref["stages"];
@@ -234,7 +237,7 @@ TEST(Experiments, BiaxialCurveMatchesReferenceAndIsPhysical) {
     EXPECT_EQ(got[k].stage, rs[k]["stage"].get<int>());
     EXPECT_NEAR(got[k].q_over_p, rs[k]["q_over_p"].get<double>(), 1e-12);
     const double ev = rs[k]["eps_v"].get<double>(), eg = rs[k]["eps_gamma"].get<double>();
-    const double scale = 0.01 * std::hypot(ev, eg);
+    const double scale = 0.035 * std::hypot(ev, eg);
     EXPECT_NEAR(got[k].eps_v, ev, scale);
     EXPECT_NEAR(got[k].eps_gamma, eg, scale);
   }
