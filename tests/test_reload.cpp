@@ -156,7 +156,9 @@ TEST(ReloadConfig, ParsesAndValidates) {
 }
 
 TEST(ReloadCli, EndToEndWritesFilesAndPassesOldYieldPoint) {
-  const fs::path d = run_reload_cli("jobs2", 2);
+  // Its own directory: ctest runs ResultsIndependentOfJobs in another process at the same
+  // time, and a shared directory would be removed under the other's feet.
+  const fs::path d = run_reload_cli("end_to_end", 2);
   for (const char* f : {"reload.csv", "contours.csv", "summary.json", "state.ckpt"})
     EXPECT_TRUE(fs::exists(d / f)) << f;
   const nlohmann::json j = nlohmann::json::parse(slurp(d / "summary.json"));
