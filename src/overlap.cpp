@@ -62,7 +62,9 @@ constexpr int NP = N + 4;
 
 struct Soa {
   alignas(64) double x[NP], y[NP];    // vertices relative to the local origin
-  alignas(16) double ex[NP], ey[NP];  // edge vectors, e_i = v_{i+1} - v_i
+  // 64-byte aligned like x and y: the AVX-512 and AVX2 paths store whole registers here
+  // (_mm512_store_pd / _mm256_store_pd need 64 / 32 bytes; UBSan caught 16).
+  alignas(64) double ex[NP], ey[NP];  // edge vectors, e_i = v_{i+1} - v_i
   double lo_x, hi_x, lo_y, hi_y;
 };
 
