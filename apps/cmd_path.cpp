@@ -28,17 +28,7 @@ namespace {
 using namespace polydem;
 namespace fs = std::filesystem;
 
-struct PathOptions : cli::ExperimentOptions {
-  std::uint64_t checkpoint_every = 0;
-  bool resume = false;
-  std::uint64_t stop_after_steps = 0;
-};
-
-std::string text_hash(const std::string& text) {
-  Fnv1a f;
-  f.add(text.data(), text.size());
-  return hash_hex(f.h);
-}
+struct PathOptions : cli::ExperimentOptions, cli::CheckpointOptions {};
 
 std::string row(std::uint64_t k, const SegmentResult& r, const World& w) {
   const Measures& m = r.measures;
@@ -50,19 +40,12 @@ std::string row(std::uint64_t k, const SegmentResult& r, const World& w) {
 cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, sigma3), with checkpoints", [](CLI::App& sub) {
   auto o = std::make_shared<PathOptions>();
   cli::add_experiment_options(sub, *o);
-  sub.add_option("--checkpoint-every", o->checkpoint_every, "Write DIR/checkpoint.bin every N steps");
-  sub.add_flag("--resume", o->resume, "Continue from DIR/checkpoint.bin");
-  sub.add_option("--stop-after-steps", o->stop_after_steps)->group("");  // testing: behave as if killed
+  cli::add_checkpoint_options(sub, *o);
   return cli::Runner([o] {
     ExperimentConfig cfg = load_experiment(o->file);
     if (cfg.path_spec.points.empty()) throw InputError(o->file, 0, "path", "the experiment has no [path] table");
     const std::string ckpt = o->output + "/checkpoint.bin";
-    if (!o->resume) {
-      check_output_dir(o->output, o->force);
-      fs::create_directories(o->output);
-    } else if (!fs::exists(ckpt)) {
-      throw InputError(ckpt, 0, "resume", "no checkpoint to resume from");
-    }
+    cli::open_resumable_output(*o, o->resume, ckpt);
     std::unique_ptr<Specimen> spec;
     return cli::with_crash_report(o->output, cfg, spec, [&] {
       const auto t0 = std::chrono::steady_clock::now();
@@ -72,15 +55,11 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
       std::optional<PathState> state;
       std::string rows;
       if (o->resume) {
-        const Checkpoint c = read_checkpoint(ckpt);
-        const auto ex = c.sections.find("experiment");
-        if (ex == c.sections.end() || ex->second != text_hash(cfg.scene.text))
-          throw InputError(ckpt, 0, "experiment", "the checkpoint was written for another experiment file");
+        const Checkpoint c = cli::read_resume_checkpoint(ckpt, cfg);
         spec = restore_specimen(c, cfg, ckpt, &state);
         if (!state) throw InputError(ckpt, 0, "path", "the checkpoint holds no position on the path");
         rows = c.sections.at("path_rows");
-        for (const char* f : {"measures.csv"})
-          if (fs::exists(o->output + "/" + f)) fs::rename(o->output + "/" + f, o->output + "/" + f + ".before-resume");
+        cli::keep_before_resume(o->output, "measures.csv");
       } else {
         spec = make_specimen(cfg);
         if (!cfg.path_spec.from_zero) {
@@ -100,7 +79,7 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
       Progress progress("path points", static_cast<double>(cfg.path_spec.points.size()), o->quiet, std::cerr);
       auto save = [&] {
         Checkpoint c = make_specimen_checkpoint(*spec, &path.state);
-        c.sections["experiment"] = text_hash(cfg.scene.text);
+        c.sections["experiment"] = cli::experiment_hash(cfg);
         c.sections["path_rows"] = rows;
         write_checkpoint(ckpt, c);
       };
@@ -122,12 +101,11 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
           break;
         }
         if (e == StressPath::Event::Finished) break;
-        if (o->checkpoint_every && spec->world.step_count % o->checkpoint_every == 0) save();
-        if (o->stop_after_steps && steps_this_run == o->stop_after_steps) std::_Exit(cli::kExitKilled);
-        if (stop_requested()) {
-          save();
+        if (const auto rc = cli::after_step(*o, spec->world.step_count, steps_this_run, save)) {
           log.close();
-          return 128 + stop_signal();
+          return cli::record_interrupted(o->output, cfg, {{"points_reached", path.state.segment},
+                                                          {"steps", spec->world.step_count}},
+                                         "continue with the same command and --resume");
         }
       }
       progress.finish();

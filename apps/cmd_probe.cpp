@@ -125,6 +125,8 @@ struct ProbeOptions : cli::ExperimentOptions {
   std::string from;
   int jobs = 0;
   int directions = 0;
+  bool resume = false;
+  std::uint64_t stop_after_units = 0;
 };
 
 cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one state (paper Fig. 2)", [](CLI::App& sub) {
@@ -133,47 +135,58 @@ cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one 
   sub.add_option("--from", o->from, "Start from this specimen checkpoint (state.ckpt) instead of preparing the state");
   sub.add_option("-j,--jobs", o->jobs, "Probes run side by side (default: one per core)")->check(CLI::Range(0, 4096));
   sub.add_option("--directions", o->directions, "Override probes.directions")->check(CLI::Range(3, 3600));
+  cli::add_unit_resume_options(sub, o->resume, o->stop_after_units);
   return cli::Runner([o] {
-    ExperimentConfig cfg = cli::open_experiment(*o);
+    ExperimentConfig cfg = load_experiment(o->file);
     if (o->directions > 0) cfg.probes.directions = o->directions;
+    cli::open_unit_output(*o, o->resume);
     std::unique_ptr<Specimen> base;
     return cli::with_crash_report(o->output, cfg, base, [&] {
       const auto t0 = std::chrono::steady_clock::now();
-      if (!o->from.empty()) base = restore_specimen(read_checkpoint(o->from), cfg, o->from);
-      else base = cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
-      write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*base));
-      const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
-      const double p = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
-      const std::vector<double> thetas = probe_directions(cfg.probes.directions);
-      if (!o->quiet)
-        std::cout << fmt::format("running {} probes of |dsigma| = {:.3g} Pa on {} threads\n", thetas.size(),
-                                 cfg.probes.amplitude_over_p * p, jobs);
-      ProbeOutcome null;
-      Progress progress("probes", static_cast<double>(thetas.size() + (cfg.probes.drift_correction ? 1 : 0)), o->quiet,
-                        std::cerr);
-      const std::vector<ProbeOutcome> out =
-          run_probes(*base, cfg, thetas, cfg.probes.amplitude_over_p * p, jobs, &null,
-                     [&](std::size_t d, std::size_t) { progress.update(static_cast<double>(d)); });
-      progress.finish();
-      SpecimenSnapshots(o->output + "/vtk", experiment_run_info(cfg, cli::command_line())).write(*base);
-      const RunInfo info = experiment_run_info(cfg, cli::command_line());
-      cli::write_probe_files(o->output, info, out);
-      nlohmann::json j = cli::probe_summary(cfg, *base, out);
-      j["state_hash"] = hash_hex(state_hash(base->world));
-      j["jobs"] = jobs;
-      if (cfg.probes.drift_correction)
-        j["drift_of_null_probe"] = {{"load_end", {null.raw_deps.x, null.raw_deps.y}},
-                                    {"unload_end", {null.raw_deps_p.x, null.raw_deps_p.y}}};
-      j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      write_file_atomic(o->output + "/summary.json", j.dump(2) + "\n");
-      write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
-      std::cout << fmt::format(
-          "E = {:.4g} Pa, nu = {:.4g}, alpha = {:.4g}, yield direction = {:.1f} deg, flow direction = {:.1f} deg, "
-          "h = {}, probes completed: {}/{}\n",
-          j.value("E", NAN), j.value("nu", NAN), j.value("alpha", NAN), j.value("yield_direction_deg", NAN),
-          j.value("flow_direction_deg", NAN), j.contains("hardening_modulus") ? j["hardening_modulus"].dump() : "n/a",
-          j["probes_completed"].get<int>(), thetas.size());
-      return cli::kExitOk;
+      cli::start_stoppable(o->output, cfg);
+      try {
+        base = cli::unit_base_state(*o, o->resume, cfg, nullptr, [&] {
+          return !o->from.empty() ? restore_specimen(read_checkpoint(o->from), cfg, o->from)
+                                  : cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
+        });
+        const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
+        const double p = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
+        const std::vector<double> thetas = probe_directions(cfg.probes.directions);
+        if (!o->quiet)
+          std::cout << fmt::format("running {} probes of |dsigma| = {:.3g} Pa on {} threads\n", thetas.size(),
+                                   cfg.probes.amplitude_over_p * p, jobs);
+        ProbeOutcome null;
+        const std::size_t units = thetas.size() + (cfg.probes.drift_correction ? 1 : 0);
+        Progress progress("probes", static_cast<double>(units), o->quiet, std::cerr);
+        const UnitStore<ProbeOutcome> store = cli::file_unit_store<ProbeOutcome>(
+            o->output + "/units", cli::units_key(cfg, *base, units, cfg.probes.amplitude_over_p * p),
+            encode_probe_outcome, decode_probe_outcome, o->stop_after_units);
+        const std::vector<ProbeOutcome> out =
+            run_probes(*base, cfg, thetas, cfg.probes.amplitude_over_p * p, jobs, &null,
+                       [&](std::size_t d, std::size_t) { progress.update(static_cast<double>(d)); }, &store);
+        progress.finish();
+        SpecimenSnapshots(o->output + "/vtk", experiment_run_info(cfg, cli::command_line())).write(*base);
+        const RunInfo info = experiment_run_info(cfg, cli::command_line());
+        cli::write_probe_files(o->output, info, out);
+        nlohmann::json j = cli::probe_summary(cfg, *base, out);
+        j["state_hash"] = hash_hex(state_hash(base->world));
+        j["jobs"] = jobs;
+        if (cfg.probes.drift_correction)
+          j["drift_of_null_probe"] = {{"load_end", {null.raw_deps.x, null.raw_deps.y}},
+                                      {"unload_end", {null.raw_deps_p.x, null.raw_deps_p.y}}};
+        j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        write_file_atomic(o->output + "/summary.json", j.dump(2) + "\n");
+        write_file_atomic(o->output + "/run.json", j.dump(2) + "\n");
+        std::cout << fmt::format(
+            "E = {:.4g} Pa, nu = {:.4g}, alpha = {:.4g}, yield direction = {:.1f} deg, flow direction = {:.1f} deg, "
+            "h = {}, probes completed: {}/{}\n",
+            j.value("E", NAN), j.value("nu", NAN), j.value("alpha", NAN), j.value("yield_direction_deg", NAN),
+            j.value("flow_direction_deg", NAN), j.contains("hardening_modulus") ? j["hardening_modulus"].dump() : "n/a",
+            j["probes_completed"].get<int>(), thetas.size());
+        return cli::kExitOk;
+      } catch (const Interrupted&) {
+        return cli::record_unit_interruption(o->output, cfg);
+      }
     });
   });
 }}};

@@ -19,6 +19,7 @@
 #include "polydem/atomic_file.hpp"
 #include "polydem/reload.hpp"
 #include "probe_cli.hpp"
+#include "polydem/run_control.hpp"
 #include "polydem/specimen_checkpoint.hpp"
 #include "polydem/state_hash.hpp"
 
@@ -43,6 +44,8 @@ struct ReloadOptions : cli::ExperimentOptions {
   std::string from;
   int jobs = 0;
   int directions = 0;
+  bool resume = false;
+  std::uint64_t stop_after_units = 0;
 };
 
 cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N directions + 45 deg (paper Figs. 4-5)",
@@ -52,20 +55,23 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
   sub.add_option("--from", o->from, "Start the reloads from this specimen checkpoint (state.ckpt of an earlier run)");
   sub.add_option("-j,--jobs", o->jobs, "Reloads run side by side (default: one per core)")->check(CLI::Range(0, 4096));
   sub.add_option("--directions", o->directions, "Override reload.directions")->check(CLI::Range(1, 360));
+  cli::add_unit_resume_options(sub, o->resume, o->stop_after_units);
   return cli::Runner([o] {
-    ExperimentConfig cfg = cli::open_experiment(*o);
+    ExperimentConfig cfg = load_experiment(o->file);
     if (o->directions > 0) cfg.reload.directions = o->directions;
+    cli::open_unit_output(*o, o->resume);
     std::unique_ptr<Specimen> base;
     return cli::with_crash_report(o->output, cfg, base, [&] {
+      cli::start_stoppable(o->output, cfg);
+      try {
       const auto wall0 = std::chrono::steady_clock::now();
       const double p0 = cfg.p0;
       const double q1 = cfg.reload.q_over_p * p0;
       const double dpu = cfg.reload.unload_over_p * p0;
       nlohmann::json states;
-      if (!o->from.empty()) {
-        base = restore_specimen(read_checkpoint(o->from), cfg, o->from);
-      } else {
-        base = cli::prepare_state(cfg, 0.0, o->quiet);
+      base = cli::unit_base_state(*o, o->resume, cfg, &states, [&]() -> std::unique_ptr<Specimen> {
+      if (!o->from.empty()) return restore_specimen(read_checkpoint(o->from), cfg, o->from);
+        base = cli::prepare_state(cfg, 0.0, o->quiet);  // held by `base` for a crash report
         // Axial loading at constant sigma3 = p0 (dp = dq), then unloading along the same line.
         const StressPoint loaded = StressPoint::from_pq(p0 + q1, q1);
         const StressPoint start = StressPoint::from_pq(p0 + q1 - dpu, q1 - dpu);
@@ -80,8 +86,8 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
           std::cout << fmt::format("loaded to (p, q) = ({:.6g}, {:.6g}) Pa, unloaded to ({:.6g}, {:.6g}) Pa, {} steps\n",
                                    res[0].measures.p, res[0].measures.q, res[1].measures.p, res[1].measures.q,
                                    base->world.step_count);
-      }
-      write_checkpoint(o->output + "/state.ckpt", make_specimen_checkpoint(*base));
+        return std::move(base);
+      });
       const double ps = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);
       const double qs = 0.5 * (base->membrane->sigma1 - base->membrane->sigma3);
       const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
@@ -92,7 +98,11 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
         std::cout << fmt::format("running {} reloads of |Delta sigma| = {:.4g} Pa on {} threads\n", thetas.size(),
                                  amplitude, jobs);
       ReloadCurve null;
-      const std::vector<ReloadCurve> curves = run_reloads(*base, cfg, thetas, amplitude, jobs, &null);
+      const std::size_t units = thetas.size() + (cfg.reload.drift_correction ? 1 : 0);
+      const UnitStore<ReloadCurve> store = cli::file_unit_store<ReloadCurve>(
+          o->output + "/units", cli::units_key(cfg, *base, units, amplitude), encode_reload_curve, decode_reload_curve,
+          o->stop_after_units);
+      const std::vector<ReloadCurve> curves = run_reloads(*base, cfg, thetas, amplitude, jobs, &null, &store);
 
       const RunInfo info = experiment_run_info(cfg, cli::command_line());
       std::string csv = as_comment_header(info);
@@ -194,6 +204,9 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
                                  old_yield, sharp45 ? "yes" : "no", j["sharp_elsewhere"].get<int>());
       }
       return cli::kExitOk;
+      } catch (const Interrupted&) {
+        return cli::record_unit_interruption(o->output, cfg);
+      }
     });
   });
 }}};

@@ -39,6 +39,7 @@
 #include "polydem/crash_report.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/probe.hpp"
+#include "polydem/run_control.hpp"
 #include "polydem/simulation_error.hpp"
 #include "polydem/specimen_checkpoint.hpp"
 #include "polydem/state_hash.hpp"
@@ -229,6 +230,10 @@ int env_int(const char* name, int def) {
 
 int run_sweep(const SweepOptions& o, MpiSession& mpi) {
   const ExperimentConfig cfg = load_experiment(o.file);
+  // SIGINT/SIGTERM: running units are abandoned at their next step (Interrupted,
+  // run_control.hpp), finished ones are kept; rerunning the same command resumes. The
+  // handlers are in place once DIR/units exists.
+  install_stop_handlers();
   fs::create_directories(o.output + "/units");
   const std::vector<SweepUnit> units = sweep_units(cfg);
   std::vector<ExperimentConfig> cfgs;
@@ -285,7 +290,7 @@ int run_sweep(const SweepOptions& o, MpiSession& mpi) {
 #ifdef POLYDEM_HAVE_OPENMP
     omp_set_num_threads(o.threads > 0 ? o.threads : (jobs > 1 || probe_jobs > 1 ? 1 : omp_get_max_threads()));
 #endif
-    while (!stop) {
+    while (!stop && !stop_requested()) {
       const std::size_t i = next++;
       if (i >= todo.size() || i >= limit) return;
       const SweepUnit& u = *todo[i];
@@ -307,6 +312,14 @@ int run_sweep(const SweepOptions& o, MpiSession& mpi) {
   std::vector<std::thread> pool;
   for (int t = 0; t < jobs; ++t) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
+  if (stop_requested()) {
+    std::cerr << fmt::format("polydem: interrupted by signal {}; finished units are kept in {}/units; rerun the same "
+                             "command to resume\n",
+                             stop_signal(), o.output)
+              << std::flush;
+    if (mpi.active && mpi.size > 1) mpi.abort(128 + stop_signal());
+    return 128 + stop_signal();
+  }
   if (error) std::rethrow_exception(error);
   if (limit < todo.size()) {
     if (!o.quiet) std::cout << fmt::format("stopped after {} units (--stop-after-units)\n", limit);

@@ -1,5 +1,6 @@
 // Experiment files: a scene plus the loading tables (docs/experiments.md).
 #include "polydem/experiment.hpp"
+#include "polydem/run_control.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -286,7 +287,11 @@ StressPath::Event run_path(Specimen& s, const ExperimentConfig& cfg, const std::
                            const StressPath::Recorder& recorder, std::vector<SegmentResult>* results) {
   StressPath path(s.world, *s.membrane, s.gauge, targets, cfg.path);
   path.recorder = recorder;
-  const StressPath::Event e = path.run();
+  StressPath::Event e;
+  do {
+    throw_if_stop_requested();  // a stop abandons the preparation (run_control.hpp)
+    e = path.step();
+  } while (e != StressPath::Event::Failed && e != StressPath::Event::Finished);
   if (results) *results = path.results();
   return e;
 }

@@ -5,9 +5,11 @@
 #include <numbers>
 #include <mutex>
 
+#include "polydem/checkpoint.hpp"
 #include "polydem/crash_report.hpp"
 #include "polydem/measures.hpp"
 #include "polydem/parallel_units.hpp"
+#include "polydem/run_control.hpp"
 #include "polydem/specimen_checkpoint.hpp"
 
 namespace polydem {
@@ -45,6 +47,7 @@ ProbeOutcome run_probe(const Specimen& base, const ExperimentConfig& cfg, double
         const double f = ramp_steps ? std::min(1.0, static_cast<double>(k) / static_cast<double>(ramp_steps)) : 1.0;
         load.sigma1 = from.sigma1 + (to.sigma1 - from.sigma1) * f;
         load.sigma3 = from.sigma3 + (to.sigma3 - from.sigma3) * f;
+        throw_if_stop_requested();
         w.step();
         if (load.built_at_step() != gauge_membrane) {
           s->gauge.rebase(w, load.membrane());
@@ -77,7 +80,8 @@ ProbeOutcome run_probe(const Specimen& base, const ExperimentConfig& cfg, double
 
 std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfig& cfg, const std::vector<double>& thetas,
                                      double amplitude, int jobs, ProbeOutcome* null_out,
-                                     const std::function<void(std::size_t, std::size_t)>& on_done) {
+                                     const std::function<void(std::size_t, std::size_t)>& on_done,
+                                     const UnitStore<ProbeOutcome>* store) {
   // Unit k < n is probe k; unit n is the null probe (amplitude 0) when correcting drift.
   const bool correct = cfg.probes.drift_correction;
   const std::size_t units = thetas.size() + (correct ? 1 : 0);
@@ -85,7 +89,9 @@ std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfi
   std::atomic<std::size_t> done{0};
   std::mutex report;
   run_units(units, jobs, [&](std::size_t k) {
-    all[k] = k < thetas.size() ? run_probe(base, cfg, thetas[k], amplitude) : run_probe(base, cfg, 0.0, 0.0);
+    load_or_run_unit(store, k, all[k], [&] {
+      return k < thetas.size() ? run_probe(base, cfg, thetas[k], amplitude) : run_probe(base, cfg, 0.0, 0.0);
+    });
     const std::size_t d = ++done;
     if (on_done) {
       const std::lock_guard<std::mutex> lock(report);
@@ -107,6 +113,58 @@ std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfi
     if (null_out) *null_out = null;
   }
   return out;
+}
+
+std::string encode_probe_outcome(const ProbeOutcome& o) {
+  BinWriter b;
+  b.put(o.result.theta);
+  b.put(o.result.dsigma);
+  b.put(o.result.deps);
+  b.put(o.result.deps_p);
+  b.put(o.raw_deps);
+  b.put(o.raw_deps_p);
+  b.put(o.unbalanced);
+  b.put<std::uint8_t>(o.ok ? 1 : 0);
+  b.put_string(o.reason);
+  b.put(o.steps);
+  b.put<std::uint64_t>(o.path.size());
+  for (const ProbeSample& s : o.path) {
+    b.put<std::int32_t>(s.phase);
+    b.put(s.time);
+    b.put(s.dp);
+    b.put(s.dq);
+    b.put(s.deps_v);
+    b.put(s.deps_gamma);
+  }
+  return std::move(b.bytes);
+}
+
+ProbeOutcome decode_probe_outcome(const std::string& bytes, const std::string& file) {
+  BinReader r(bytes, file, "probe");
+  ProbeOutcome o;
+  o.result.theta = r.get<double>("theta");
+  o.result.dsigma = r.get<double>("dsigma");
+  o.result.deps = r.get<Vec2>("deps");
+  o.result.deps_p = r.get<Vec2>("deps_p");
+  o.raw_deps = r.get<Vec2>("raw_deps");
+  o.raw_deps_p = r.get<Vec2>("raw_deps_p");
+  o.unbalanced = r.get<double>("unbalanced");
+  o.ok = r.get<std::uint8_t>("ok") != 0;
+  o.reason = r.get_string("reason");
+  o.steps = r.get<std::uint64_t>("steps");
+  const auto n = r.get<std::uint64_t>("path");
+  if (n > r.remaining() / 44) r.fail("path", "truncated");
+  o.path.resize(static_cast<std::size_t>(n));
+  for (ProbeSample& s : o.path) {
+    s.phase = r.get<std::int32_t>("phase");
+    s.time = r.get<double>("time");
+    s.dp = r.get<double>("dp");
+    s.dq = r.get<double>("dq");
+    s.deps_v = r.get<double>("deps_v");
+    s.deps_gamma = r.get<double>("deps_gamma");
+  }
+  r.expect_end();
+  return o;
 }
 
 }  // namespace polydem

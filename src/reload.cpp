@@ -4,9 +4,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "polydem/checkpoint.hpp"
 #include "polydem/crash_report.hpp"
 #include "polydem/measures.hpp"
 #include "polydem/parallel_units.hpp"
+#include "polydem/run_control.hpp"
 #include "polydem/specimen_checkpoint.hpp"
 
 namespace polydem {
@@ -48,6 +50,7 @@ ReloadCurve run_reload(const Specimen& base, const ExperimentConfig& cfg, double
       const StressPoint now = StressPoint::from_pq(sigma.p() + a * ct, sigma.q() + a * st);
       load.sigma1 = now.sigma1;
       load.sigma3 = now.sigma3;
+      throw_if_stop_requested();
       w.step();
       if (load.built_at_step() != gauge_membrane) {
         s->gauge.rebase(w, load.membrane());
@@ -79,12 +82,14 @@ ReloadCurve run_reload(const Specimen& base, const ExperimentConfig& cfg, double
 
 std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfig& cfg,
                                      const std::vector<double>& thetas, double amplitude, int jobs,
-                                     ReloadCurve* null_out) {
+                                     ReloadCurve* null_out, const UnitStore<ReloadCurve>* store) {
   const bool correct = cfg.reload.drift_correction;
   const std::size_t units = thetas.size() + (correct ? 1 : 0);
   std::vector<ReloadCurve> all(units);
   run_units(units, jobs, [&](std::size_t k) {
-    all[k] = k < thetas.size() ? run_reload(base, cfg, thetas[k], amplitude) : run_reload(base, cfg, 0.0, 0.0);
+    load_or_run_unit(store, k, all[k], [&] {
+      return k < thetas.size() ? run_reload(base, cfg, thetas[k], amplitude) : run_reload(base, cfg, 0.0, 0.0);
+    });
   });
   std::vector<ReloadCurve> out(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(thetas.size()));
   if (correct) {
@@ -99,6 +104,29 @@ std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfi
     if (null_out) *null_out = null;
   }
   return out;
+}
+
+std::string encode_reload_curve(const ReloadCurve& c) {
+  static_assert(sizeof(ReloadSample) == 10 * 8, "ReloadSample is written as its bytes (no padding)");
+  BinWriter b;
+  b.put(c.theta);
+  b.put<std::uint8_t>(c.ok ? 1 : 0);
+  b.put_string(c.reason);
+  b.put(c.steps);
+  b.put_vector(c.samples);
+  return std::move(b.bytes);
+}
+
+ReloadCurve decode_reload_curve(const std::string& bytes, const std::string& file) {
+  BinReader r(bytes, file, "reload");
+  ReloadCurve c;
+  c.theta = r.get<double>("theta");
+  c.ok = r.get<std::uint8_t>("ok") != 0;
+  c.reason = r.get_string("reason");
+  c.steps = r.get<std::uint64_t>("steps");
+  c.samples = r.get_vector<ReloadSample>("samples");
+  r.expect_end();
+  return c;
 }
 
 std::optional<Vec2> strain_at_level(std::span<const double> s, std::span<const double> ev,

@@ -35,6 +35,46 @@ inline std::string tiny_sweep_experiment(const std::filesystem::path& dir) {
                      "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.3]\nsamples = 2\n", dir / "tiny.toml");
 }
 
+/// The reload tests' experiment (tests/test_reload.cpp, test_stop_resume.cpp): 6 x 6
+/// grains, t0 = 50 t_s, 4 reload directions (+ 45 degrees) of 40 samples.
+inline std::string tiny_reload_experiment_text() {
+  return R"(
+[simulation]
+dt_factor = 0.03
+seed = 2
+
+[[material]]
+name = "grain"
+density = 2600.0
+kn = 160e6
+kt_over_kn = 0.33
+mu = 0.25
+tr_over_ts = 0.1
+gammat_over_gamman = 0.33
+
+[sample]
+nx = 6
+ny = 6
+width = 0.006
+height = 0.006
+seed = 2
+shrink = 0.99
+
+[membrane]
+theta_th_deg = 45.0
+
+[loading]
+t0_over_ts = 50.0
+
+[preparation]
+p0_over_kn = 1e-3
+
+[reload]
+directions = 4
+samples = 40
+)";
+}
+
 /// The specimen after isotropic compression to p0 and, when q_over_p > 0, a constant-p
 /// stage to q = q_over_p p0; each segment ends at equilibrium (stress_path.hpp). The last
 /// segment's result is returned through `last`.

@@ -1,5 +1,6 @@
 // Load-unload-reload test (docs/experiments.md, "Load-unload-reload"): the contour
 // interpolation, the [reload] table, and `polydem reload` end to end on a tiny sample.
+#include "experiment_support.hpp"
 #include "file_util.hpp"
 #include <gtest/gtest.h>
 
@@ -24,41 +25,7 @@ using namespace polydem;
 
 namespace {
 
-const char* kTiny = R"(
-[simulation]
-dt_factor = 0.03
-seed = 2
-
-[[material]]
-name = "grain"
-density = 2600.0
-kn = 160e6
-kt_over_kn = 0.33
-mu = 0.25
-tr_over_ts = 0.1
-gammat_over_gamman = 0.33
-
-[sample]
-nx = 6
-ny = 6
-width = 0.006
-height = 0.006
-seed = 2
-shrink = 0.99
-
-[membrane]
-theta_th_deg = 45.0
-
-[loading]
-t0_over_ts = 50.0
-
-[preparation]
-p0_over_kn = 1e-3
-
-[reload]
-directions = 4
-samples = 40
-)";
+const std::string kTiny = polydem::test::tiny_reload_experiment_text();
 
 fs::path root() { return fs::path(POLYDEM_BINARY_DIR) / "test_reload_tmp"; }
 

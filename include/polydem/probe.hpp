@@ -16,6 +16,7 @@
 
 #include "polydem/envelope.hpp"
 #include "polydem/experiment.hpp"
+#include "polydem/parallel_units.hpp"
 
 namespace polydem {
 
@@ -38,17 +39,26 @@ struct ProbeOutcome {
   std::vector<ProbeSample> path;
 };
 
-/// Runs one probe on a copy of `base` (which is not modified).
+/// Runs one probe on a copy of `base` (which is not modified). Throws Interrupted
+/// (run_control.hpp) at the next step once a stop was requested.
 ProbeOutcome run_probe(const Specimen& base, const ExperimentConfig& cfg, double theta, double amplitude);
 
 /// Runs probes in `thetas` with up to `jobs` concurrent threads (one simulation per
 /// thread); the result vector is in the order of `thetas` whatever `jobs` is. With
 /// drift correction the null probe runs as one more unit and `null_out` receives it.
 /// When probes go unphysical, the SpecimenError of the lowest index (the null probe
-/// last) is rethrown, whatever `jobs` is (parallel_units.hpp).
+/// last) is rethrown, whatever `jobs` is (parallel_units.hpp). With `store`, units
+/// finished earlier (the null probe is unit thetas.size()) are loaded instead of run
+/// and every unit finished now is saved.
 std::vector<ProbeOutcome> run_probes(const Specimen& base, const ExperimentConfig& cfg, const std::vector<double>& thetas,
                                      double amplitude, int jobs, ProbeOutcome* null_out = nullptr,
-                                     const std::function<void(std::size_t done, std::size_t total)>& on_done = {});
+                                     const std::function<void(std::size_t done, std::size_t total)>& on_done = {},
+                                     const UnitStore<ProbeOutcome>* store = nullptr);
+
+/// Bit-exact binary encoding of an outcome (the raw, uncorrected one a unit produces).
+std::string encode_probe_outcome(const ProbeOutcome& o);
+/// Inverse of encode_probe_outcome; `file` names the source in InputErrors.
+ProbeOutcome decode_probe_outcome(const std::string& bytes, const std::string& file);
 
 /// The N equally spaced directions theta_k = 2 pi k / N.
 std::vector<double> probe_directions(int n);

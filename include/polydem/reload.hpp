@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "polydem/experiment.hpp"
+#include "polydem/parallel_units.hpp"
 #include "polydem/vec2.hpp"
 #include "polydem/yield_detector.hpp"
 
@@ -55,10 +56,18 @@ ReloadCurve run_reload(const Specimen& base, const ExperimentConfig& cfg, double
 /// All reloads with up to `jobs` threads; the result is in the order of `thetas`. A
 /// reload that goes unphysical throws a SpecimenError (crash_report.hpp) with its copy
 /// of the specimen; of several, the lowest index is rethrown (parallel_units.hpp).
-/// With cfg.reload.drift_correction the null reload runs too and is subtracted.
+/// With cfg.reload.drift_correction the null reload runs too (unit thetas.size()) and is
+/// subtracted. With `store`, units finished earlier are loaded instead of run and every
+/// unit finished now is saved (parallel_units.hpp). A stop request abandons running
+/// reloads at their next step (Interrupted, run_control.hpp).
 std::vector<ReloadCurve> run_reloads(const Specimen& base, const ExperimentConfig& cfg,
                                      const std::vector<double>& thetas, double amplitude, int jobs,
-                                     ReloadCurve* null_out = nullptr);
+                                     ReloadCurve* null_out = nullptr, const UnitStore<ReloadCurve>* store = nullptr);
+
+/// Bit-exact binary encoding of a curve as a unit produces it (before drift correction).
+std::string encode_reload_curve(const ReloadCurve& c);
+/// Inverse of encode_reload_curve; `file` names the source in InputErrors.
+ReloadCurve decode_reload_curve(const std::string& bytes, const std::string& file);
 
 /// The strain point of a curve at stress level `level` by linear interpolation between the
 /// two samples bracketing it (s = |Delta sigma| nondecreasing along the curve); nullopt

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <iosfwd>
+#include <stdexcept>
 #include <string>
 
 namespace polydem {
@@ -66,6 +67,19 @@ bool stop_requested();
 int stop_signal();
 /// For tests and embedding programs: behave as if `signal` had arrived; 0 clears.
 void request_stop(int signal);
+
+/// Thrown inside a unit of work (a probe, a reload, a sweep unit, a preparation) at its
+/// next step once a stop was requested: the unit is abandoned, its partial result is
+/// never recorded, and the command ends with exit code 128 + stop_signal() after keeping
+/// what was finished (docs/checkpoint.md, "Stopping"). Not a SimulationError: no
+/// crash report is written.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted by a stop signal") {}
+};
+/// Throws Interrupted when stop_requested().
+inline void throw_if_stop_requested() {
+  if (stop_requested()) throw Interrupted();
+}
 
 /// When to write periodic checkpoints: every `every_steps` steps (0 = never by step
 /// count) and/or when `every_seconds` of wall-clock time passed since the last one
