@@ -17,6 +17,16 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
+/// Data rows of a CSV text (without the '#' provenance header, which names the command).
+inline std::vector<std::string> csv_rows(const std::string& csv) {
+  std::vector<std::string> out;
+  std::istringstream in(csv);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] != '#') out.push_back(line);
+  return out;
+}
+
 /// A copy of the file `src` with each `from` replaced (first occurrence) by `to`, then
 /// `append` added, written to `dest`; returns dest. Throws if a `from` is missing, so an
 /// example that changes under a test is noticed.

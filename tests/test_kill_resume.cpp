@@ -38,11 +38,10 @@
 
 #include "experiment_support.hpp"
 #include "file_util.hpp"
+#include "process_support.hpp"
 #include "polydem/checkpoint.hpp"
 #include "polydem/input_error.hpp"
 #include "test_support.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -66,25 +65,10 @@ struct Outcome {
 /// Starts `polydem ARGS...` with stdout+stderr to `log`; when delay >= 0, sends SIGKILL
 /// after `delay` seconds (unless it has exited by then); waits for the end.
 Outcome launch(const std::vector<std::string>& args, const fs::path& log, double delay = -1.0) {
-  const std::string exe = std::string(POLYDEM_BINARY_DIR) + "/polydem";
-  std::vector<std::string> all = {exe};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
   const auto t0 = Clock::now();
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = polydem::test::spawn_polydem(args, log);
   Outcome o;
-  if (rc != 0) {
-    ADD_FAILURE() << "cannot start " << exe;
-    return o;
-  }
+  if (pid < 0) return o;
   int status = 0;
   if (delay >= 0.0) {
     // Poll so that a process that ends early is not waited on for the whole delay.
@@ -110,15 +94,7 @@ bool ends_with(const std::string& s, const std::string& e) {
   return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
 }
 
-/// Data rows of a CSV (without the '#' provenance header, which names the command).
-std::vector<std::string> rows(const std::string& csv) {
-  std::vector<std::string> out;
-  std::istringstream in(csv);
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty() && line[0] != '#') out.push_back(line);
-  return out;
-}
+std::vector<std::string> rows(const std::string& csv) { return polydem::test::csv_rows(csv); }
 
 struct Integrity {
   int checkpoints = 0, json = 0, csv = 0, vtk = 0, partial = 0, temporary = 0;

@@ -7,8 +7,6 @@
 // exit 128 + 15, status "interrupted" and the state on disk; the resumed run's results
 // (CSV bodies, summary / run.json minus wall time and command line) equal an
 // uninterrupted run's.
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,9 +24,11 @@
 #include <nlohmann/json.hpp>
 
 #include "experiment_support.hpp"
+#include "polydem/probe.hpp"
+#include "polydem/reload.hpp"
+#include "polydem/run_control.hpp"
 #include "file_util.hpp"
-
-extern char** environ;
+#include "process_support.hpp"
 
 namespace {
 
@@ -52,24 +52,9 @@ struct Ended {
 /// `ready()` holds (polled), unless the process ended before.
 Ended launch(const std::vector<std::string>& args, const fs::path& log, int sig = 0,
              const std::function<bool()>& ready = {}) {
-  const std::string exe = std::string(POLYDEM_BINARY_DIR) + "/polydem";
-  std::vector<std::string> all = {exe};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = polydem::test::spawn_polydem(args, log);
   Ended e;
-  if (rc != 0) {
-    ADD_FAILURE() << "cannot start " << exe;
-    return e;
-  }
+  if (pid < 0) return e;
   int status = 0;
   bool waited = false;
   if (sig) {
@@ -92,15 +77,7 @@ Ended launch(const std::vector<std::string>& args, const fs::path& log, int sig 
   return e;
 }
 
-/// Data rows of a CSV (without the '#' provenance header, which names the command).
-std::vector<std::string> rows(const fs::path& csv) {
-  std::vector<std::string> out;
-  std::istringstream in(slurp(csv));
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty() && line[0] != '#') out.push_back(line);
-  return out;
-}
+std::vector<std::string> rows(const fs::path& csv) { return polydem::test::csv_rows(slurp(csv)); }
 
 /// A summary / run.json without what differs between any two runs (wall time, command line).
 nlohmann::json results_of(const fs::path& json) {
@@ -127,6 +104,49 @@ int unit_files(const fs::path& dir) {
   if (fs::exists(dir / "units"))
     for (const auto& e : fs::directory_iterator(dir / "units")) n += e.path().extension() == ".ckpt";
   return n;
+}
+
+// --- library: unit encodings, Interrupted ----------------------------------------------
+
+TEST(StopResume, UnitResultsRoundTripBitExactly) {
+  polydem::ProbeOutcome o;
+  o.result.theta = 0.1;
+  o.result.dsigma = 1.0 / 3.0;
+  o.result.deps = {1e-300, -4.9e-324};
+  o.result.deps_p = {-0.0, 2.5e-7};
+  o.raw_deps = {1.0 / 7.0, 3e-9};
+  o.raw_deps_p = {-1e-12, 6.02e23};
+  o.unbalanced = 1e-4;
+  o.ok = true;
+  o.reason = "why";
+  o.steps = 123456789;
+  o.path = {{0, 1e-5, 1.5, -2.5, 1e-8, 2e-8}, {1, 2e-5, -0.0, 3.0, 4e-9, -5e-9}};
+  const std::string b = polydem::encode_probe_outcome(o);
+  EXPECT_EQ(polydem::encode_probe_outcome(polydem::decode_probe_outcome(b, "mem")), b);
+  EXPECT_THROW(polydem::decode_probe_outcome(b.substr(0, b.size() - 1), "mem"), polydem::InputError);
+
+  polydem::ReloadCurve c;
+  c.theta = 0.785;
+  c.ok = true;
+  c.steps = 42;
+  c.samples = {{}, {1, 1e-6, 0.5, 0.25, -0.125, 1e-9, -2e-9, 3e-9, -4e-9, 1e-3}};
+  const std::string r = polydem::encode_reload_curve(c);
+  EXPECT_EQ(polydem::encode_reload_curve(polydem::decode_reload_curve(r, "mem")), r);
+  EXPECT_THROW(polydem::decode_reload_curve(r + "x", "mem"), polydem::InputError);
+}
+
+TEST(StopResume, StopRequestAbandonsProbesAndReloadsAtTheirNextStep) {
+  const polydem::ExperimentConfig cfg = polydem::test::small_experiment();
+  const auto s = polydem::make_specimen(cfg);
+  polydem::request_stop(SIGTERM);
+  int saved = 0;
+  polydem::UnitStore<polydem::ProbeOutcome> store;
+  store.save = [&](std::size_t, const polydem::ProbeOutcome&) { ++saved; };
+  EXPECT_THROW(polydem::run_probes(*s, cfg, polydem::probe_directions(4), 1.0, 2, nullptr, {}, &store),
+               polydem::Interrupted);
+  EXPECT_THROW(polydem::run_reloads(*s, cfg, {0.0, 1.0}, 1.0, 1), polydem::Interrupted);
+  polydem::request_stop(0);
+  EXPECT_EQ(saved, 0);  // nothing half-done is recorded
 }
 
 // --- biaxial -----------------------------------------------------------------------------

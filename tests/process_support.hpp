@@ -1,0 +1,41 @@
+#pragma once
+// Starting the built `polydem` as a child process, for the tests that signal or kill it
+// (test_kill_resume.cpp, test_stop_resume.cpp).
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/types.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+extern char** environ;
+
+namespace polydem::test {
+
+/// Starts `polydem ARGS...` with stdout and stderr to `log`; returns its pid, or -1 (and
+/// a test failure) when it cannot be started.
+inline pid_t spawn_polydem(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const std::string exe = std::string(POLYDEM_BINARY_DIR) + "/polydem";
+  std::vector<std::string> all = {exe};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) {
+    ADD_FAILURE() << "cannot start " << exe;
+    return -1;
+  }
+  return pid;
+}
+
+}  // namespace polydem::test
