@@ -3,6 +3,7 @@
 #include "experiment_support.hpp"
 #include "file_util.hpp"
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -27,7 +28,9 @@ namespace {
 
 const std::string kTiny = polydem::test::tiny_reload_experiment_text();
 
-fs::path root() { return fs::path(POLYDEM_BINARY_DIR) / "test_reload_tmp"; }
+// One directory per test process: ctest -j runs the tests that share the cached runs
+// below (e.g. "jobs2") in separate processes at the same time.
+fs::path root() { return fs::path(POLYDEM_BINARY_DIR) / "test_reload_tmp" / std::to_string(::getpid()); }
 
 using polydem::test::slurp;  // file_util.hpp
 
