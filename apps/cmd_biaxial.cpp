@@ -61,7 +61,7 @@ cli::RegisterCommand reg{{"biaxial", "Monotonic biaxial test to failure (q/p and
         peak = r.get<double>("peak");
         rows = r.get_string("rows");
         r.expect_end();
-        cli::keep_before_resume(o->output, "measures.csv");
+        keep_before_resume(o->output, "measures.csv");  // polydem/atomic_file.hpp
       } else {
         spec = make_specimen(cfg);
       }

@@ -59,7 +59,7 @@ cli::RegisterCommand reg{{"path", "Follow a stress path in (p, q) or (sigma1, si
         spec = restore_specimen(c, cfg, ckpt, &state);
         if (!state) throw InputError(ckpt, 0, "path", "the checkpoint holds no position on the path");
         rows = c.sections.at("path_rows");
-        cli::keep_before_resume(o->output, "measures.csv");
+        keep_before_resume(o->output, "measures.csv");  // polydem/atomic_file.hpp
       } else {
         spec = make_specimen(cfg);
         if (!cfg.path_spec.from_zero) {

@@ -122,12 +122,6 @@ inline Checkpoint read_resume_checkpoint(const std::string& file, const Experime
   return c;
 }
 
-/// The time series of the interrupted run are kept beside the new ones (NAME.before-resume).
-inline void keep_before_resume(const std::string& dir, const char* name) {
-  const std::string f = dir + "/" + name;
-  if (std::filesystem::exists(f)) std::filesystem::rename(f, f + ".before-resume");
-}
-
 /// Start of a long experiment command: SIGINT/SIGTERM handlers installed, then DIR/run.json
 /// with status "running" (so a run.json present means a signal now ends the run cleanly).
 inline void start_stoppable(const std::string& dir, const ExperimentConfig& cfg) {

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 
 namespace polydem {
@@ -142,6 +143,18 @@ void AppendingFile::close() {
 void AtomicWriter::commit() {
   write_file_atomic(path_, buffer_, keep_previous_);
   buffer_.clear();
+}
+
+void keep_before_resume(const std::string& dir, const std::string& name) {
+  namespace fs = std::filesystem;
+  for (const std::string suffix : {"", ".partial"}) {
+    const fs::path p = fs::path(dir) / (name + suffix);
+    std::error_code ec;
+    if (!fs::exists(p, ec)) continue;
+    fs::path kept(p.string() + ".before-resume");
+    for (int n = 2; fs::exists(kept, ec); ++n) kept = fs::path(p.string() + ".before-resume." + std::to_string(n));
+    fs::rename(p, kept, ec);
+  }
 }
 
 }  // namespace polydem

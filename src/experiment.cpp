@@ -149,6 +149,8 @@ ExperimentConfig load_experiment_from_string(const std::string& text, const std:
   if (auto t = top.table("probes")) {
     t->allow({"directions", "amplitude_over_p", "q_over_p", "relax_over_t0", "drift_correction"});
     c.probes.relax_over_t0 = t->non_negative("relax_over_t0", c.probes.relax_over_t0);
+    // With t0 <= 1e12 steps (above) this keeps the probe's step counts far inside 64 bits.
+    if (c.probes.relax_over_t0 > 1e3) t->fail("relax_over_t0", "must be <= 1000 (relaxations of at most 1000 ramps)");
     c.probes.drift_correction = t->boolean("drift_correction").value_or(c.probes.drift_correction);
     c.probes.directions = static_cast<int>(t->integer_at_least("directions", c.probes.directions, 3));
     if (c.probes.directions > 3600) t->fail("directions", "must be <= 3600");
@@ -203,6 +205,8 @@ ExperimentConfig load_experiment_from_string(const std::string& text, const std:
     if (r.amplitude_over_p >= 1.0 - r.q_over_p)
       t->fail("amplitude_over_p", "must be < 1 - q_over_p (sigma3 = p - q must stay positive along every reload)");
     r.ramp_over_t0 = t->positive("ramp_over_t0", r.ramp_over_t0);
+    // With t0 <= 1e12 steps (above) this keeps the reload's step counts far inside 64 bits.
+    if (r.ramp_over_t0 > 1e3) t->fail("ramp_over_t0", "must be <= 1000 (reloads of at most 1000 ramps)");
     r.samples = static_cast<int>(t->integer_at_least("samples", r.samples, 8));
     if (r.samples > 100000) t->fail("samples", "must be <= 100000");
     r.drift_correction = t->boolean("drift_correction").value_or(r.drift_correction);

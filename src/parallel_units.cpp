@@ -36,9 +36,15 @@ void run_units(std::size_t units, int jobs, const std::function<void(std::size_t
   };
   const int n = std::max(1, std::min<int>(jobs, static_cast<int>(units)));
   std::vector<std::thread> pool;
+#ifdef POLYDEM_HAVE_OPENMP
+  const int caller_threads = omp_get_max_threads();  // the caller is a worker too: restore it
+#endif
   for (int t = 1; t < n; ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& t : pool) t.join();
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(caller_threads);
+#endif
   if (error) std::rethrow_exception(error);
 }
 

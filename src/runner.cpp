@@ -212,18 +212,8 @@ RunSummary run_scene(const Scene& scene, const RunOptions& options, std::ostream
     throw InputError(file, 0, "run.steps", "the checkpoint was written by a run of " + std::to_string(rs.steps) +
                                                " steps, the scene asks for " + std::to_string(scene.steps));
   World world = restore_world(c, file);
-  // The time series of the interrupted run are kept beside the new ones: NAME.before-resume,
-  // and after later resumes NAME.before-resume.2, .3, ... (a second resume must not
-  // overwrite the rows kept by the first: tests/test_kill_resume.cpp).
-  for (const char* name : {"energy.csv", "contacts.csv"})
-    for (const std::string suffix : {"", ".partial"}) {
-      const fs::path p = fs::path(options.output_dir) / (std::string(name) + suffix);
-      std::error_code ec;
-      if (!fs::exists(p, ec)) continue;
-      fs::path kept(p.string() + ".before-resume");
-      for (int n = 2; fs::exists(kept, ec); ++n) kept = fs::path(p.string() + ".before-resume." + std::to_string(n));
-      fs::rename(p, kept, ec);
-    }
+  // The time series of the interrupted run are kept beside the new ones.
+  for (const char* name : {"energy.csv", "contacts.csv"}) keep_before_resume(options.output_dir, name);
   if (!options.quiet)
     log << "resuming from " << file << " at step " << world.step_count << " (t = " << world.time << " s)\n";
   return run_loop(world, scene, options, log, rs.start);
@@ -314,7 +304,13 @@ RunSummary run_loop(World& w, const Scene& scene, const RunOptions& opt, std::os
     nlohmann::ordered_json j = run_json(scene, info, w, "failed", nullptr, threads);
     // For diagnosis: the state at the failing step, as a checkpoint and a VTK snapshot
     // (grains and contacts), beside run.json (crash_report.hpp; best effort).
-    j["error"] = nlohmann::ordered_json::parse(crash_error_json(e, write_crash_report(dir, make_checkpoint(w), w, info)));
+    CrashReport report;
+    try {  // make_checkpoint too is best effort: the SimulationError must reach run.json
+      report = write_crash_report(dir, make_checkpoint(w), w, info);
+    } catch (const std::exception& x) {
+      report.failure = x.what();
+    }
+    j["error"] = nlohmann::ordered_json::parse(crash_error_json(e, report));
     if (energy) energy->close();
     if (contacts) contacts->close();
     write_json(run_json_path, j);

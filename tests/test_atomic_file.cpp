@@ -164,3 +164,25 @@ TEST(AppendingFile, FailedWriteThrowsAndKeepsEarlierFile) {
   EXPECT_NE(error.find(p + ".partial"), std::string::npos) << error;
   EXPECT_EQ(slurp(p), "earlier\n");
 }
+
+// A resumed path or biaxial run reopens measures.csv: the rows of every earlier attempt
+// must survive, whether the attempt ended closed (NAME) or was killed (NAME.partial),
+// and however often it is resumed (the review found `path` and `biaxial` losing them).
+TEST(KeepBeforeResume, KeepsClosedAndPartialSeriesOfEveryResume) {
+  TempDir d;
+  const std::string dir = d.path.string();
+  auto put = [&](const std::string& name, const std::string& text) { std::ofstream(d.path / name) << text; };
+  put("m.csv.partial", "killed 1");  // first run killed
+  keep_before_resume(dir, "m.csv");
+  put("m.csv.partial", "killed 2");  // first resume killed too
+  keep_before_resume(dir, "m.csv");
+  put("m.csv", "interrupted 3");  // second resume ended by SIGTERM (closed series)
+  keep_before_resume(dir, "m.csv");
+  keep_before_resume(dir, "m.csv");  // nothing to keep: nothing changes
+  EXPECT_EQ(slurp(d.path / "m.csv.partial.before-resume"), "killed 1");
+  EXPECT_EQ(slurp(d.path / "m.csv.partial.before-resume.2"), "killed 2");
+  EXPECT_EQ(slurp(d.path / "m.csv.before-resume"), "interrupted 3");
+  EXPECT_FALSE(fs::exists(d.path / "m.csv"));
+  EXPECT_FALSE(fs::exists(d.path / "m.csv.partial"));
+  EXPECT_EQ(d.entries(), 3u);
+}

@@ -139,7 +139,8 @@ TEST(Guards, GrainThrownOutOfTheMembraneIsNamed) {
 TEST(Guards, GrainsJustOutsideTheMembraneDoNotTrigger) {
   // Rebuild lag: between checks a grain may lie outside the membrane; the membrane is
   // then rebuilt around it. That is normal and must not stop the run. The threshold is
-  // 3 mean diameters from the nearest centroid: 2 diameters out is fine, 4 is not.
+  // 3 mean diameters from the nearest centroid: moved 1 diameter out it is fine, moved
+  // 4 (1 + 3) out it is not.
   const ExperimentConfig cfg = undamped_experiment();
   auto s = make_specimen(cfg);
   World& w = s->world;

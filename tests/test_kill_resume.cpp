@@ -176,8 +176,8 @@ fs::path kill_and_restart(const std::vector<std::string>& base, const fs::path& 
     landed += o.killed;
     ++k;
   }
-  // Every delay is below half the uninterrupted duration, so kills do land; if none did,
-  // the comparison below would prove nothing.
+  // Every delay is below the uninterrupted duration, so kills do land; if none did, the
+  // comparison below would prove nothing.
   EXPECT_GT(landed, 0) << "no kill landed";
   const fs::path log = dir / (label + "_final.log");
   const Outcome o = launch(args_now(), log);

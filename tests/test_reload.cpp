@@ -123,6 +123,15 @@ TEST(ReloadConfig, ParsesAndValidates) {
   bad("amplitude_over_p = -1");
   bad("ramp_over_t0 = 0");
   bad("typo = 1");
+  // Step counts stay inside 64 bits (a huge ramp made llround overflow): at most 1000 ramps.
+  bad("ramp_over_t0 = 2000");
+  EXPECT_NO_THROW(load_experiment_from_string(base + "\n[probes]\nrelax_over_t0 = 1000\n", "ok.toml"));
+  try {
+    load_experiment_from_string(base + "\n[probes]\nrelax_over_t0 = 2000\n", "bad.toml");
+    ADD_FAILURE() << "relax_over_t0 = 2000 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("relax_over_t0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ReloadCli, EndToEndWritesFilesAndPassesOldYieldPoint) {

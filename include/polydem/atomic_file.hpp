@@ -70,4 +70,10 @@ class AppendingFile {
   std::string buffer_;
 };
 
+/// Before a resumed run reopens its time series: DIR/NAME (a closed series) and
+/// DIR/NAME.partial (one cut off by a kill, see AppendingFile) are renamed to
+/// NAME.before-resume, and after later resumes NAME.before-resume.2, .3, ..., so that no
+/// resume overwrites the rows kept by an earlier one (tests/test_kill_resume.cpp).
+void keep_before_resume(const std::string& dir, const std::string& name);
+
 }  // namespace polydem
