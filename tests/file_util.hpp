@@ -43,4 +43,13 @@ inline std::string edited_copy(const std::filesystem::path& src,
   return dest.string();
 }
 
+/// An empty directory POLYDEM_BINARY_DIR/ROOT/NAME (removed and made again): each test
+/// file keeps its scratch files under its own ROOT.
+inline std::filesystem::path fresh_dir(const std::string& root, const std::string& name) {
+  const std::filesystem::path d = std::filesystem::path(POLYDEM_BINARY_DIR) / root / name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
 }  // namespace polydem::test

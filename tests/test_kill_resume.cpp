@@ -49,12 +49,7 @@ namespace fs = std::filesystem;
 using polydem::test::slurp;
 using Clock = std::chrono::steady_clock;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::path(POLYDEM_BINARY_DIR) / "test_kill_resume_tmp" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return polydem::test::fresh_dir("test_kill_resume_tmp", name); }
 
 struct Outcome {
   bool killed = false;  ///< ended by our SIGKILL (false: it exited before the kill)

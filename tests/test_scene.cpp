@@ -21,12 +21,7 @@ using namespace polydem;
 
 namespace {
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::path(POLYDEM_BINARY_DIR) / "test_scene_tmp" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return polydem::test::fresh_dir("test_scene_tmp", name); }
 
 std::string write(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;

@@ -36,12 +36,7 @@ namespace fs = std::filesystem;
 using polydem::test::slurp;
 using Clock = std::chrono::steady_clock;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::path(POLYDEM_BINARY_DIR) / "test_stop_resume_tmp" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return polydem::test::fresh_dir("test_stop_resume_tmp", name); }
 
 struct Ended {
   int exit_code = -1;       ///< -1 when ended by a signal
