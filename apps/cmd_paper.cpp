@@ -83,6 +83,7 @@ struct Options {
   bool force = false;
   bool quiet = false;
   bool report_only = false;
+  bool resume = false;
 };
 
 void replace_once(std::string& s, const std::string& from, const std::string& to) {
@@ -136,6 +137,7 @@ struct Step {
   double seconds = 0.0;
   int rc = 0;
   bool skipped = false;
+  bool done = false;  // ran to the end with exit 0 (in this run or, with --resume, an earlier one)
   std::string note;
 };
 
@@ -155,6 +157,40 @@ json read_json(const fs::path& p) {
   } catch (...) {
     return json();
   }
+}
+
+/// DIR/steps.json: every step's command line, exit code and wall time. Written after each
+/// step, so that a killed run leaves the record of the steps it finished (--resume).
+void write_steps_json(const fs::path& d, const Options& o, const std::vector<Step>& steps, double total) {
+  json sj;
+  sj["command"] = polydem::cli::command_line();
+  sj["version"] = polydem::version_string();
+  sj["quick"] = o.quick;
+  sj["total_seconds"] = total;
+  sj["steps"] = json::array();
+  for (const auto& s : steps)
+    sj["steps"].push_back({{"name", s.name}, {"command", s.command}, {"cmdline", s.cmdline}, {"seconds", s.seconds},
+                           {"rc", s.rc}, {"skipped", s.skipped}, {"done", s.done}, {"note", s.note}});
+  polydem::write_file_atomic((d / "steps.json").string(), sj.dump(2) + "\n");
+}
+
+std::vector<Step> read_steps_json(const json& sj, double* total) {
+  std::vector<Step> steps;
+  if (!sj.is_object() || !sj.contains("steps") || !sj["steps"].is_array()) return steps;
+  for (const json& x : sj["steps"]) {
+    Step s;
+    s.name = x.value("name", "");
+    s.command = x.value("command", "");
+    s.cmdline = x.value("cmdline", "");
+    s.seconds = x.value("seconds", 0.0);
+    s.rc = x.value("rc", 0);
+    s.skipped = x.value("skipped", false);
+    s.done = x.value("done", !s.skipped && s.rc == 0);  // files of before --resume: every listed step ran
+    s.note = x.value("note", "");
+    steps.push_back(s);
+  }
+  if (total && sj.contains("total_seconds") && sj["total_seconds"].is_number()) *total = sj["total_seconds"].get<double>();
+  return steps;
 }
 
 std::string num(const json& v, int prec = 3) {
@@ -376,6 +412,8 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
   sub.add_option("-j,--jobs", o->jobs, "Jobs passed to probe / sweep / reload (0 = one per core)")->check(CLI::Range(0, 4096));
   sub.add_flag("-f,--force", o->force, "Overwrite an earlier run in DIR (passed to every step)");
   sub.add_flag("-q,--quiet", o->quiet, "No progress output (passed to every step)");
+  sub.add_flag("--resume", o->resume,
+               "Continue an interrupted run in DIR: keep the steps it finished, resume the others (docs/paper.md)");
   sub.add_flag("--report-only", o->report_only, "Run nothing: rewrite DIR/report.md from the results already in DIR");
   return polydem::cli::Runner([o] {
     const auto t_start = std::chrono::steady_clock::now();
@@ -384,40 +422,55 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     if (o->report_only) {
       if (!fs::is_directory(d)) throw polydem::InputError(o->output, 0, "output", "not a directory");
       // The steps and wall times of the run that produced DIR (DIR/steps.json), if any.
-      std::vector<Step> steps;
       double total = 0.0;
-      const json sj = read_json(d / "steps.json");
-      for (const json& x : at(sj, {"steps"})) {
-        Step s;
-        s.name = x.value("name", "");
-        s.command = x.value("command", "");
-        s.cmdline = x.value("cmdline", "");
-        s.seconds = x.value("seconds", 0.0);
-        s.rc = x.value("rc", 0);
-        s.skipped = x.value("skipped", false);
-        s.note = x.value("note", "");
-        steps.push_back(s);
-      }
-      if (at(sj, {"total_seconds"}).is_number()) total = sj["total_seconds"].get<double>();
+      const std::vector<Step> steps = read_steps_json(read_json(d / "steps.json"), &total);
       polydem::write_file_atomic((d / "report.md").string(), make_report(*o, steps, total));
       return polydem::cli::kExitOk;
     }
-    if (!o->force && fs::exists(d / "report.md"))
+    if (o->resume && o->force)
+      throw polydem::InputError("(command line)", 0, "--resume", "--resume keeps the finished work and --force drops it: give one");
+    if (!o->force && !o->resume && fs::exists(d / "report.md"))
       throw polydem::InputError((d / "report.md").string(), 0, "output",
                                 "the output directory holds an earlier paper run; choose another -o DIR or pass --force");
     fs::create_directories(d / "experiments");
     const std::string exe = self_exe();
     const std::string text = experiment_text(o->quick);
+    // --resume: the steps an earlier run of DIR finished are kept (DIR/steps.json); the
+    // others continue from their own resumable state (probe and reload units, the
+    // biaxial checkpoint, the sweep's units). The experiment files must be unchanged.
+    double earlier_total = 0.0;
+    std::map<std::string, Step> earlier;
+    if (o->resume) {
+      for (const Step& s : read_steps_json(read_json(d / "steps.json"), &earlier_total)) earlier[s.name] = s;
+      for (const char* name : {"central", "biaxial", "sweep", "reload"}) {
+        const fs::path toml = d / "experiments" / (std::string(name) + ".toml");
+        std::ifstream in(toml);
+        if (!in) continue;
+        std::stringstream ss;
+        ss << in.rdbuf();
+        if (ss.str() != text)
+          throw polydem::InputError(toml.string(), 0, "--resume",
+                                    std::string("DIR was run with other settings (") +
+                                        (o->quick ? "not --quick" : "--quick") + "?): resume with the same options");
+      }
+    }
 
     std::vector<Step> steps;
     auto add = [&](const std::string& name, const std::string& cmd, bool jobs) {
       const fs::path toml = d / "experiments" / (name + ".toml");
-      polydem::write_file_atomic(toml.string(), text);
+      if (!fs::exists(toml) || !o->resume) polydem::write_file_atomic(toml.string(), text);
       Step s;
       s.name = name;
       s.command = cmd;
       s.cmdline = quote(exe) + " " + cmd + " " + quote(toml.string()) + " -o " + quote((d / name).string());
       if (jobs) s.cmdline += " -j " + std::to_string(o->jobs);
+      // A checkpoint every 20000 steps (a few seconds of a 400-grain run) lets a killed
+      // biaxial test continue; checkpointing does not change the results (docs/checkpoint.md).
+      if (cmd == "biaxial") {
+        s.cmdline += " --checkpoint-every 20000";
+        if (o->resume && fs::exists(d / name / "checkpoint.bin")) s.cmdline += " --resume";
+      }
+      if (o->resume && (cmd == "probe" || cmd == "reload")) s.cmdline += " --resume";  // the sweep resumes by itself
       if (o->force) s.cmdline += " --force";
       if (o->quiet) s.cmdline += " -q";
       steps.push_back(s);
@@ -442,39 +495,51 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     steps.push_back(plot);
 
     std::string failed;
+    int failed_rc = 0;
+    auto elapsed = [&] {
+      return earlier_total + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    };
     for (auto& s : steps) {
       if (s.skipped) {
         if (!o->quiet) std::cerr << "polydem paper: skipping " << s.name << ": " << s.note << "\n";
         continue;
       }
+      const auto e = earlier.find(s.name);
+      const bool was_done = e != earlier.end() && e->second.done && s.name != "plot";
+      double before = 0.0;  // wall time an earlier, interrupted run spent on this step
+      if (e != earlier.end()) before = e->second.seconds;
+      if (was_done) {
+        s = e->second;
+        s.note = "finished by an earlier run (--resume)";
+        if (!o->quiet) std::cerr << "polydem paper: [" << s.name << "] finished earlier, kept\n";
+        continue;
+      }
       if (!o->quiet) std::cerr << "polydem paper: [" << s.name << "] " << s.cmdline << "\n" << std::flush;
       const auto t0 = std::chrono::steady_clock::now();
       s.rc = run_child(s.cmdline);
-      s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      s.seconds = before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      s.done = s.rc == 0;
+      if (before > 0.0) s.note = "resumed (--resume); seconds include the interrupted runs";
       if (!o->quiet) std::cerr << fmt::format("polydem paper: [{}] exit {} after {:.0f} s\n", s.name, s.rc, s.seconds);
+      write_steps_json(d, *o, steps, elapsed());
       if (s.rc != 0) {
         failed = fmt::format("step '{}' failed (exit {}): {}", s.name, s.rc, s.cmdline);
+        failed_rc = s.rc;
         break;
       }
     }
-    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    {
-      json sj;
-      sj["command"] = polydem::cli::command_line();
-      sj["version"] = polydem::version_string();
-      sj["quick"] = o->quick;
-      sj["total_seconds"] = total;
-      sj["steps"] = json::array();
-      for (const auto& s : steps)
-        sj["steps"].push_back({{"name", s.name}, {"command", s.command}, {"cmdline", s.cmdline}, {"seconds", s.seconds},
-                               {"rc", s.rc}, {"skipped", s.skipped}, {"note", s.note}});
-      polydem::write_file_atomic((d / "steps.json").string(), sj.dump(2) + "\n");
-    }
+    const double total = elapsed();
+    write_steps_json(d, *o, steps, total);
     std::string report = make_report(*o, steps, total);
     if (!failed.empty()) report = "> **Incomplete run**: " + failed + "\n\n" + report;
     polydem::write_file_atomic((d / "report.md").string(), report);
     if (!failed.empty()) {
       std::cerr << "polydem paper: error: " << failed << "\n";
+      // A step stopped by a signal (exit 128 + n): so is the paper run; continue it with --resume.
+      if (failed_rc > 128 && failed_rc < 160) {
+        std::cerr << "polydem paper: continue with the same command and --resume\n";
+        return failed_rc;
+      }
       return polydem::cli::kExitSimulation;
     }
     if (!o->quiet) std::cerr << fmt::format("polydem paper: done in {:.0f} s; report: {}\n", total, (d / "report.md").string());
