@@ -49,19 +49,21 @@ if(POLYDEM_MPI)
   find_package(MPI COMPONENTS CXX)
 endif()
 
-# Version string recorded in every output.
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  OUTPUT_VARIABLE POLYDEM_GIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT POLYDEM_GIT)
-  set(POLYDEM_GIT "nogit")
-endif()
-configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/polydem/version.hpp @ONLY)
+# Version string recorded in every output: regenerated at every build (not only at
+# configure time), see cmake/git_version.cmake.
+set(POLYDEM_VERSION_HPP ${CMAKE_CURRENT_BINARY_DIR}/generated/polydem/version.hpp)
+set(POLYDEM_VERSION_ARGS -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${POLYDEM_VERSION_HPP} -DPROJECT_VERSION=${PROJECT_VERSION})
+execute_process(COMMAND ${CMAKE_COMMAND} ${POLYDEM_VERSION_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/git_version.cmake)
+add_custom_target(polydem_version
+  COMMAND ${CMAKE_COMMAND} ${POLYDEM_VERSION_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${POLYDEM_VERSION_HPP}
+  COMMENT "Version string (git describe)")
 
 # One concept per file: every src/*.cpp belongs to the library.
 file(GLOB POLYDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(polydem_core STATIC ${POLYDEM_SOURCES})
 add_library(polydem::polydem ALIAS polydem_core)
+add_dependencies(polydem_core polydem_version)
 set_target_properties(polydem_core PROPERTIES OUTPUT_NAME polydem EXPORT_NAME polydem POSITION_INDEPENDENT_CODE ON)
 target_include_directories(polydem_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
