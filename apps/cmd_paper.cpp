@@ -3,8 +3,12 @@
 // (probe -> DIR/central, biaxial -> DIR/biaxial, sweep -> DIR/sweep, reload -> DIR/reload,
 // plot DIR), then writes DIR/report.md: every parameter and our value beside each
 // quantitative statement of the paper (Alonso-Marroquin, Herrmann & Luding).
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
 
 #include <algorithm>
 #include <chrono>
@@ -25,6 +29,8 @@
 #include "polydem/atomic_file.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/run_info.hpp"
+
+extern char** environ;
 
 namespace {
 
@@ -84,6 +90,7 @@ struct Options {
   bool quiet = false;
   bool report_only = false;
   bool resume = false;
+  std::string experiment;  // testing: this file instead of the paper's settings
 };
 
 void replace_once(std::string& s, const std::string& from, const std::string& to) {
@@ -141,9 +148,37 @@ struct Step {
   std::string note;
 };
 
+// The running step and the stop signal received, for the forwarding handler: a
+// SIGINT/SIGTERM/SIGHUP sent to `paper` alone (kill PID, not the process group) must
+// reach the step too, or the step would run on, orphaned, and a later --resume would
+// write into the same directory beside it.
+volatile std::sig_atomic_t g_child = 0;
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void forward_stop(int sig) {
+  g_signal = sig;
+  if (g_child > 0) kill(static_cast<pid_t>(g_child), sig);
+}
+
+/// Runs `cmd` through /bin/sh (exec'd, so the signal reaches the step itself) and returns
+/// its exit code, 128 + n when it died of signal n, -1 when it cannot be started.
 int run_child(const std::string& cmd) {
-  const int st = std::system(cmd.c_str());
-  if (st == -1) return -1;
+  const std::string line = "exec " + cmd;
+  char sh[] = "/bin/sh", dash_c[] = "-c";
+  std::vector<char> text(line.begin(), line.end());
+  text.push_back('\0');
+  char* argv[] = {sh, dash_c, text.data(), nullptr};
+  pid_t pid = -1;
+  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, argv, environ) != 0) return -1;
+  g_child = pid;
+  if (g_signal != 0) kill(pid, g_signal);  // a signal that came before g_child was set
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0)
+    if (errno != EINTR) {
+      g_child = 0;
+      return -1;
+    }
+  g_child = 0;
   if (WIFEXITED(st)) return WEXITSTATUS(st);
   if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
   return st;
@@ -414,6 +449,7 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
   sub.add_flag("-q,--quiet", o->quiet, "No progress output (passed to every step)");
   sub.add_flag("--resume", o->resume,
                "Continue an interrupted run in DIR: keep the steps it finished, resume the others (docs/paper.md)");
+  sub.add_option("--experiment", o->experiment, "Testing: run FILE's settings instead of the paper's")->group("");
   sub.add_flag("--report-only", o->report_only, "Run nothing: rewrite DIR/report.md from the results already in DIR");
   return polydem::cli::Runner([o] {
     const auto t_start = std::chrono::steady_clock::now();
@@ -427,6 +463,8 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       polydem::write_file_atomic((d / "report.md").string(), make_report(*o, steps, total));
       return polydem::cli::kExitOk;
     }
+    if (o->quick && !o->experiment.empty())
+      throw polydem::InputError("(command line)", 0, "--experiment", "--experiment replaces the settings: no --quick with it");
     if (o->resume && o->force)
       throw polydem::InputError("(command line)", 0, "--resume", "--resume keeps the finished work and --force drops it: give one");
     if (!o->force && !o->resume && fs::exists(d / "report.md"))
@@ -434,7 +472,15 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
                                 "the output directory holds an earlier paper run; choose another -o DIR or pass --force");
     fs::create_directories(d / "experiments");
     const std::string exe = self_exe();
-    const std::string text = experiment_text(o->quick);
+    std::string text = experiment_text(o->quick);
+    if (!o->experiment.empty()) {
+      std::ifstream in(o->experiment);
+      if (!in) throw polydem::InputError(o->experiment, 0, "--experiment", "cannot read the file");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      text = ss.str();
+    }
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, forward_stop);
     // --resume: the steps an earlier run of DIR finished are kept (DIR/steps.json); the
     // others continue from their own resumable state (probe and reload units, the
     // biaxial checkpoint, the sweep's units). The experiment files must be unchanged.
@@ -491,7 +537,7 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     Step plot;
     plot.name = "plot";
     plot.command = "plot";
-    plot.cmdline = quote(exe) + " plot " + quote(d.string());
+    plot.cmdline = quote(exe) + " plot " + quote(d.string()) + (o->quiet ? " -q" : "");
     steps.push_back(plot);
 
     std::string failed;
@@ -500,6 +546,11 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       return earlier_total + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     };
     for (auto& s : steps) {
+      if (g_signal != 0) {
+        failed = fmt::format("stopped by signal {} before step '{}'", static_cast<int>(g_signal), s.name);
+        failed_rc = 128 + g_signal;
+        break;
+      }
       if (s.skipped) {
         if (!o->quiet) std::cerr << "polydem paper: skipping " << s.name << ": " << s.note << "\n";
         continue;

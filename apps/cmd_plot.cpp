@@ -34,13 +34,15 @@ std::string quote(const std::string& s) {
 
 polydem::cli::RegisterCommand reg{{"plot", "Regenerate every figure from results on disk (matplotlib)", [](CLI::App& sub) {
   auto dir = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
   sub.add_option("dir", *dir, "Result directory (searched recursively)")->required();
-  return polydem::cli::Runner([dir] {
+  sub.add_flag("-q,--quiet", *quiet, "Do not list the figures written");
+  return polydem::cli::Runner([dir, quiet] {
     if (!fs::is_directory(*dir)) throw polydem::InputError(*dir, 0, "dir", "not a directory");
     const std::string script = find_script();
     if (script.empty())
       throw polydem::InputError("polydem_plot.py", 0, "plot", "plotting script not found (set POLYDEM_PLOT_SCRIPT)");
-    const int rc = std::system(("/usr/bin/python3 " + quote(script) + " " + quote(*dir)).c_str());
+    const int rc = std::system(("/usr/bin/python3 " + quote(script) + " " + quote(*dir) + (*quiet ? " > /dev/null" : "")).c_str());
     return rc == 0 ? polydem::cli::kExitOk : 1;
   });
 }}};

@@ -1,0 +1,139 @@
+// `polydem paper` (apps/cmd_paper.cpp) end to end on tiny settings (hidden --experiment):
+// every step runs and the report is written; a run stopped by SIGTERM sent to the
+// `paper` process alone, in the middle of its sweep, and continued with --resume gives
+// the same results, file for file, as an uninterrupted run (docs/paper.md, "Resume").
+#include <sys/wait.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "file_util.hpp"
+#include "process_support.hpp"
+
+namespace fs = std::filesystem;
+using polydem::test::csv_rows;
+using polydem::test::slurp;
+
+namespace {
+
+int sh(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// paper.toml made tiny: 6 x 6 grains, t0 = 50 t_s, 4 probe directions, a biaxial test
+/// in steps of q/p = 0.2, a sweep of 2 states x 2 samples, 2 reload directions.
+std::string tiny_paper_experiment(const fs::path& dir) {
+  return polydem::test::edited_copy(
+      fs::path(POLYDEM_SOURCE_DIR) / "examples" / "experiments" / "paper.toml",
+      {{"nx = 20", "nx = 6"},
+       {"ny = 20", "ny = 6"},
+       {"width = 0.02", "width = 0.006"},
+       {"height = 0.02", "height = 0.006"},
+       {"t0_over_ts = 1250.0", "t0_over_ts = 50.0"},
+       {"dq_over_p = 0.05", "dq_over_p = 0.2"},
+       {"directions = 24", "directions = 4"},
+       {"seed = 1", "seed = 2"},    // [simulation]
+       {"seed = 1", "seed = 2"}},  // [sample]: seed 1 at 6 x 6 finds no isotropic equilibrium
+      "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.3]\nsamples = 2\n\n[reload]\ndirections = 2\nsamples = 20\n",
+      dir / "tiny.toml");
+}
+
+/// The data each step leaves (CSV rows without the provenance header, which names the
+/// command line; the sweep's files, which hold no command line, byte for byte).
+void expect_same_results(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"central/envelope.csv", "central/paths.csv", "biaxial/biaxial.csv", "reload/contours.csv"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << a / f;
+    ASSERT_TRUE(fs::exists(b / f)) << b / f;
+    EXPECT_EQ(csv_rows(slurp(a / f)), csv_rows(slurp(b / f))) << f;
+  }
+  for (const char* f : {"sweep/sweep.csv", "sweep/sweep_summary.json"}) EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  for (const char* f : {"central/summary.json", "reload/summary.json"}) {
+    nlohmann::json ja = nlohmann::json::parse(slurp(a / f)), jb = nlohmann::json::parse(slurp(b / f));
+    for (auto* j : {&ja, &jb})  // what says how and when it was run, not what it found
+      for (const char* k : {"wall_seconds", "jobs", "run", "command", "resumed"}) j->erase(k);
+    EXPECT_EQ(ja, jb) << f;
+  }
+}
+
+struct PaperCli : ::testing::Test {
+  fs::path dir;
+  std::string exp;
+  void SetUp() override {
+    dir = polydem::test::fresh_dir("test_paper_tmp", ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    exp = tiny_paper_experiment(dir);
+  }
+  std::string paper(const std::string& out) const {
+    return std::string(POLYDEM_BINARY_DIR) + "/polydem paper -q -j 2 --experiment " + exp + " -o " + (dir / out).string();
+  }
+};
+
+TEST_F(PaperCli, EveryStepRunsAndTheReportIsWritten) {
+  ASSERT_EQ(sh(paper("a") + " 2>/dev/null"), 0);
+  const nlohmann::json steps = nlohmann::json::parse(slurp(dir / "a" / "steps.json"));
+  ASSERT_EQ(steps["steps"].size(), 5u);
+  for (const auto& s : steps["steps"]) {
+    EXPECT_TRUE(s["done"].get<bool>()) << s["name"];
+    EXPECT_EQ(s["rc"].get<int>(), 0) << s["name"];
+  }
+  const std::string report = slurp(dir / "a" / "report.md");
+  EXPECT_EQ(report.find("Incomplete"), std::string::npos);
+  for (const char* f : {"central/summary.json", "biaxial/biaxial.csv", "sweep/sweep_summary.json", "reload/summary.json"})
+    EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
+  // A finished run is not run over by mistake: a second run needs --force or --resume.
+  EXPECT_EQ(sh(paper("a") + " 2>/dev/null"), 2);
+  // --resume of a finished run keeps every step (nothing but the plot runs again).
+  ASSERT_EQ(sh(paper("a") + " --resume 2>/dev/null"), 0);
+  const nlohmann::json again = nlohmann::json::parse(slurp(dir / "a" / "steps.json"));
+  for (std::size_t i = 0; i + 1 < again["steps"].size(); ++i)
+    EXPECT_EQ(again["steps"][i]["seconds"], steps["steps"][i]["seconds"]) << again["steps"][i]["name"];
+  // --resume and --force contradict each other.
+  EXPECT_EQ(sh(paper("a") + " --resume --force 2>/dev/null"), 2);
+}
+
+TEST_F(PaperCli, SigtermDuringTheSweepThenResumeEqualsUninterrupted) {
+  ASSERT_EQ(sh(paper("a") + " 2>/dev/null"), 0);
+
+  // Run b: SIGTERM to the paper process alone once the sweep has finished a unit.
+  const fs::path b = dir / "b";
+  const pid_t pid = polydem::test::spawn_polydem(
+      {"paper", "-q", "-j", "1", "--experiment", exp, "-o", b.string()}, dir / "b.log");
+  ASSERT_GT(pid, 0);
+  bool unit_done = false;
+  for (int i = 0; i < 6000 && !unit_done; ++i) {  // at most 10 minutes
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (fs::exists(b / "sweep" / "units"))
+      for (const auto& e : fs::directory_iterator(b / "sweep" / "units")) unit_done |= fs::exists(e.path() / "summary.json");
+    int st = 0;
+    if (waitpid(pid, &st, WNOHANG) == pid) FAIL() << "paper ended before its sweep had a unit: " << slurp(dir / "b.log");
+  }
+  ASSERT_TRUE(unit_done);
+  kill(pid, SIGTERM);
+  int st = 0;
+  ASSERT_EQ(waitpid(pid, &st, 0), pid);
+  // Either the sweep was stopped (143) or it had just finished when the signal came and
+  // the paper run stopped before its next step (also 143).
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(dir / "b.log");
+  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGTERM) << slurp(dir / "b.log");
+  // The step got the signal too: nothing runs on in b once paper has exited.
+  const nlohmann::json steps = nlohmann::json::parse(slurp(b / "steps.json"));
+  EXPECT_TRUE(steps["steps"][0]["done"].get<bool>());   // central
+  EXPECT_TRUE(steps["steps"][1]["done"].get<bool>());   // biaxial
+  EXPECT_FALSE(steps["steps"][3]["done"].get<bool>());  // reload
+  EXPECT_NE(slurp(b / "report.md").find("Incomplete"), std::string::npos);
+
+  ASSERT_EQ(sh(paper("b") + " --resume 2>/dev/null"), 0);
+  expect_same_results(dir / "a", b);
+  const nlohmann::json done = nlohmann::json::parse(slurp(b / "steps.json"));
+  for (const auto& s : done["steps"]) EXPECT_TRUE(s["done"].get<bool>()) << s["name"];
+  EXPECT_EQ(slurp(b / "report.md").find("Incomplete"), std::string::npos);
+}
+
+}  // namespace
