@@ -16,6 +16,7 @@
 #include <omp.h>
 #endif
 
+#include "polydem/memory_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
 
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
 #else
   (void)threads;
 #endif
+  polydem::return_large_frees_to_the_system();  // as the polydem program does
   const long hwm0 = status_kib("VmHWM"), rss0 = status_kib("VmRSS");
   auto w = bench::make_step_world(so);
   const long hwm1 = status_kib("VmHWM"), rss1 = status_kib("VmRSS");
@@ -73,5 +75,12 @@ int main(int argc, char** argv) {
               "resident world %.0f B/grain after build, %.0f B/grain after the run; peak growth during run %ld KiB\n",
               1024.0 * static_cast<double>(hwm2 - hwm0) / n, 1024.0 * static_cast<double>(rss1 - rss0) / n,
               1024.0 * static_cast<double>(rss2 - rss0) / n, hwm2 - hwm1);
+  std::printf("| container (World::memory_breakdown) | B/grain |\n|---|---|\n");
+  double held = 0.0;
+  for (const MemoryItem& m : w->memory_breakdown()) {
+    std::printf("| %s | %.1f |\n", m.what.c_str(), static_cast<double>(m.bytes) / n);
+    held += static_cast<double>(m.bytes);
+  }
+  std::printf("| total | %.1f |\n", held / n);
   return 0;
 }

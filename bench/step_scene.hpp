@@ -58,6 +58,9 @@ inline std::unique_ptr<World> make_step_world(const StepSceneOptions& so) {
   ws.dt = 0.03 * ts;
   ws.parallel_min_grains = so.parallel_min_grains;
   Grains g;
+  std::size_t vertices = 0;
+  for (const auto& p : polys) vertices += p.size();
+  g.reserve(polys.size(), vertices);
   for (const auto& p : polys) g.add(p, m.density, 0, Motion::Free, {}, 0.0, ws.dt);
   polys.clear();
   polys.shrink_to_fit();

@@ -56,4 +56,33 @@ void Grains::rescale_time_step(double dt_old, double dt_new) {
   }
 }
 
+void Grains::reserve(std::size_t n, std::size_t vertices) {
+  const std::size_t g = size() + n, v = body_vertices.size() + vertices;
+  vert_offset.reserve(g + 1);
+  body_vertices.reserve(v);
+  world_vertices.reserve(v);
+  for (auto* a : {&area, &mass, &inertia, &radius, &torque}) a->reserve(g);
+  material.reserve(g);
+  motion.reserve(g);
+  lin.reserve(g);
+  ang.reserve(g);
+  force.reserve(g);
+}
+
+void Grains::shrink_to_fit() {
+  vert_offset.shrink_to_fit();
+  body_vertices.shrink_to_fit();
+  world_vertices.shrink_to_fit();
+  area.shrink_to_fit();
+  mass.shrink_to_fit();
+  inertia.shrink_to_fit();
+  radius.shrink_to_fit();
+  material.shrink_to_fit();
+  motion.shrink_to_fit();
+  lin.shrink_to_fit();
+  ang.shrink_to_fit();
+  force.shrink_to_fit();
+  torque.shrink_to_fit();
+}
+
 }  // namespace polydem

@@ -17,6 +17,7 @@ void PairList::replace(std::vector<std::uint64_t> new_keys) {
       new_active[b] = active[a];
     }
   }
+  new_keys.shrink_to_fit();  // built by push_back: up to 2x spare capacity otherwise
   key = std::move(new_keys);
   history = std::move(new_history);
   active = std::move(new_active);

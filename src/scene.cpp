@@ -359,6 +359,9 @@ Scene load_scene_from_string(const std::string& text, const std::string& path, c
 
 World build_world(const Scene& scene) {
   Grains g;
+  std::size_t vertices = 0;
+  for (const GrainSpec& s : scene.grains) vertices += s.vertices.size();
+  g.reserve(scene.grains.size(), vertices);
   for (const GrainSpec& s : scene.grains)
     g.add(s.vertices, scene.materials.at(s.material).density, s.material, s.motion, s.velocity, s.spin,
           scene.settings.dt);

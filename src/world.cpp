@@ -51,6 +51,7 @@ World::World(Grains g, std::vector<Material> materials, WorldSettings settings, 
   for (std::uint16_t m : grains.material)
     if (m >= materials_.size()) throw std::invalid_argument("grain refers to an undefined material");
   broadphase.skin = settings_.skin;
+  grains.shrink_to_fit();  // the grains never change in number (grains.hpp)
 }
 
 double World::critical_time_step() const {

@@ -71,6 +71,8 @@ class ContactSchedule {
   std::vector<GrainState> grain_state;
   std::vector<double> block_sum;
 
+ std::size_t change_detector_bytes() const { return keys_.capacity() * sizeof(std::uint64_t) + motion_.capacity(); }
+
  private:
   std::vector<std::uint64_t> keys_;
   std::vector<Motion> motion_;

@@ -59,6 +59,12 @@ struct Grains {
   /// Recomputes world_vertices of grain i from its position and orientation.
   void update_world(std::size_t i);
   void update_world_all(bool parallel = false);
+  /// Room for `grains` more grains with `vertices` more vertices in all, so that adding
+  /// them leaves no spare capacity (and no copies on the way).
+  void reserve(std::size_t grains, std::size_t vertices);
+  /// Drops the spare capacity that adding grain by grain leaves (up to 2x per array:
+  /// ~100 B per grain at 40,000 grains, docs/performance.md "Memory").
+  void shrink_to_fit();
   /// Rescales the Gear derivatives when the time step changes from dt_old to dt_new.
   void rescale_time_step(double dt_old, double dt_new);
 };

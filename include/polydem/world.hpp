@@ -48,6 +48,12 @@ struct ContactRecord {
   ContactResult result;
 };
 
+/// One line of World::memory_breakdown.
+struct MemoryItem {
+  std::string what;
+  std::size_t bytes = 0;
+};
+
 struct WorldSettings {
   double dt = 0.0;                 ///< time step [s]
   Vec2 gravity;                    ///< body acceleration on every free grain [m/s^2]
@@ -105,6 +111,9 @@ class World {
   /// Recomputes the energies stored in the current state (kinetic, elastic) without
   /// stepping; used at start so that the first row of an energy series is meaningful.
   void refresh_energies();
+  /// Heap bytes held by the world's containers (capacities), by container group
+  /// (src/world_memory.cpp). Loads (the membrane) are not included.
+  std::vector<MemoryItem> memory_breakdown() const;
   /// Sets the Gear acceleration terms from the forces at the current state (history and
   /// energy books untouched), so that a run starts without an integrator transient.
   /// Called by the constructor; call again after attaching external loads.

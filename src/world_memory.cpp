@@ -1,0 +1,40 @@
+// World::memory_breakdown: the heap bytes a world holds, container by container
+// (capacity, not size: what the process actually keeps). The memory target of a large
+// sample (docs/performance.md, "Memory") is checked against this table, and the
+// benchmark prints it beside VmRSS so that a regression names its container.
+#include "polydem/world.hpp"
+
+namespace polydem {
+
+namespace {
+
+template <class T>
+std::size_t bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+}  // namespace
+
+std::vector<MemoryItem> World::memory_breakdown() const {
+  const Grains& g = grains;
+  const ContactSchedule& s = schedule_;
+  return {
+      {"grains.vertices (body + world + offsets)", bytes(g.body_vertices) + bytes(g.world_vertices) + bytes(g.vert_offset)},
+      {"grains.properties (area, mass, inertia, radius, material, motion)",
+       bytes(g.area) + bytes(g.mass) + bytes(g.inertia) + bytes(g.radius) + bytes(g.material) + bytes(g.motion)},
+      {"grains.gear (lin + ang)", bytes(g.lin) + bytes(g.ang)},
+      {"grains.forces", bytes(g.force) + bytes(g.torque)},
+      {"pairs.key + active", bytes(pairs.key) + bytes(pairs.active)},
+      {"pairs.history", bytes(pairs.history)},
+      {"pairs.force + point + normal", bytes(pairs.force) + bytes(pairs.point) + bytes(pairs.normal)},
+      {"broadphase (reference positions)", bytes(broadphase.ref_position) + bytes(broadphase.ref_angle)},
+      {"schedule (colour order, blocks, incident lists)",
+       bytes(s.order) + bytes(s.colour_start) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.colour_block) +
+           bytes(s.incident) + bytes(s.incident_start) + bytes(s.block_sum) + s.change_detector_bytes()},
+      {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
+      {"work books", bytes(ext_force_) + bytes(start_position_) + bytes(ext_torque_) + bytes(start_angle_)},
+      {"block sums, guards, records", bytes(blocks_) + bytes(bad_overlap_) + bytes(records)},
+  };
+}
+
+}  // namespace polydem
