@@ -10,13 +10,11 @@
 
 #include "commands.hpp"
 #include "polydem/input_error.hpp"
-#include "polydem/memory_policy.hpp"
 #include "polydem/run_info.hpp"
 #include "polydem/simulation_error.hpp"
 
 int main(int argc, char** argv) {
   using namespace polydem;
-  return_large_frees_to_the_system();
   for (int i = 0; i < argc; ++i) cli::command_line() += (i ? " " : "") + std::string(argv[i]);
 
   CLI::App app{"polydem: 2D discrete-element simulation of convex polygonal grains\n"

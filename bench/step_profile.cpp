@@ -16,7 +16,6 @@
 #include <omp.h>
 #endif
 
-#include "polydem/memory_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
 
@@ -45,7 +44,6 @@ int main(int argc, char** argv) {
 #else
   (void)threads;
 #endif
-  polydem::return_large_frees_to_the_system();  // as the polydem program does
   const long hwm0 = status_kib("VmHWM"), rss0 = status_kib("VmRSS");
   auto w = bench::make_step_world(so);
   const long hwm1 = status_kib("VmHWM"), rss1 = status_kib("VmRSS");

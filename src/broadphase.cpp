@@ -3,6 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace polydem {
 
@@ -20,10 +25,11 @@ bool both_immobile(const Grains& g, std::size_t i, std::size_t j) {
 
 }  // namespace
 
-std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin) {
+std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bool parallel) {
   const std::size_t n = g.size();
   std::vector<Box> box(n);
   const double h = 0.5 * skin;
+#pragma omp parallel for schedule(static) if (parallel)
   for (std::size_t i = 0; i < n; ++i) {
     Box b{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
           std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest()};
@@ -85,23 +91,53 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin) {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::uint32_t i : small) items[fill[cell_of[i]]++] = i;
 
-    for (std::uint32_t i : small) {
-      const long cx = cell_of[i] % nx;
-      const long cy = cell_of[i] / nx;
-      for (long dy = -1; dy <= 1; ++dy) {
-        const long y = cy + dy;
-        if (y < 0 || y >= ny) continue;
-        for (long dx = -1; dx <= 1; ++dx) {
-          const long x = cx + dx;
-          if (x < 0 || x >= nx) continue;
-          const std::size_t c = static_cast<std::size_t>(y * nx + x);
-          for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
-            const std::uint32_t j = items[k];
-            if (j <= i || both_immobile(g, i, j) || !overlaps(box[i], box[j])) continue;
-            keys.push_back(pair_key(i, j));
+    // The pairs (i, j > i) of the grains small[a, b), in key order: small is ascending,
+    // so sorting each grain's few pairs orders the whole run.
+    const auto pairs_of = [&](std::size_t a, std::size_t b, std::vector<std::uint64_t>& out) {
+      for (std::size_t s = a; s < b; ++s) {
+        const std::uint32_t i = small[s];
+        const std::size_t first = out.size();
+        const long cx = cell_of[i] % nx;
+        const long cy = cell_of[i] / nx;
+        for (long dy = -1; dy <= 1; ++dy) {
+          const long y = cy + dy;
+          if (y < 0 || y >= ny) continue;
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long x = cx + dx;
+            if (x < 0 || x >= nx) continue;
+            const std::size_t c = static_cast<std::size_t>(y * nx + x);
+            for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+              const std::uint32_t j = items[k];
+              if (j <= i || both_immobile(g, i, j) || !overlaps(box[i], box[j])) continue;
+              out.push_back(pair_key(i, j));
+            }
           }
         }
+        std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
       }
+    };
+    int threads = 1;
+#ifdef _OPENMP
+    if (parallel) threads = omp_get_max_threads();
+#endif
+    if (threads <= 1) {
+      keys.reserve(4 * small.size());
+      pairs_of(0, small.size(), keys);
+    } else {
+      // Contiguous slices of `small`, one per thread, concatenated in slice order: the
+      // same list as the serial loop, whatever the number of threads.
+      std::vector<std::vector<std::uint64_t>> part(static_cast<std::size_t>(threads));
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+      for (int t = 0; t < threads; ++t) {
+        const std::size_t a = small.size() * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads);
+        const std::size_t b = small.size() * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
+        part[static_cast<std::size_t>(t)].reserve(4 * (b - a));
+        pairs_of(a, b, part[static_cast<std::size_t>(t)]);
+      }
+      std::size_t total = 0;
+      for (const auto& p : part) total += p.size();
+      keys.reserve(total);
+      for (const auto& p : part) keys.insert(keys.end(), p.begin(), p.end());
     }
   }
   for (std::uint32_t L : large)
@@ -111,28 +147,38 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin) {
       if (g.radius[j] > r_big && j < L) continue;
       keys.push_back(pair_key(L, j));
     }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  if (!large.empty()) {  // their pairs were appended out of order
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  }
   return keys;
 }
 
-bool Broadphase::needs_rebuild(const Grains& g) const {
+bool Broadphase::needs_rebuild(const Grains& g, bool parallel) const {
   if (ref_position.size() != g.size()) return true;
   const double limit = 0.5 * skin;
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    const double moved = norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i];
-    if (moved > limit) return true;
+  const auto moved_too_far = [&](std::size_t i) {
+    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i] > limit;
+  };
+  if (!parallel) {
+    for (std::size_t i = 0; i < g.size(); ++i)
+      if (moved_too_far(i)) return true;
+    return false;
   }
-  return false;
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(g.size());
+  int any = 0;
+#pragma omp parallel for schedule(static) reduction(| : any)
+  for (std::ptrdiff_t i = 0; i < n; ++i) any |= moved_too_far(static_cast<std::size_t>(i)) ? 1 : 0;
+  return any != 0;
 }
 
-void Broadphase::rebuild(const Grains& g, PairList& pairs) {
+void Broadphase::rebuild(const Grains& g, PairList& pairs, bool parallel) {
   if (skin <= 0.0 && g.size() > 0) {
     std::vector<double> r(g.radius.begin(), g.radius.end());
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     skin = 0.1 * r[r.size() / 2];
   }
-  pairs.replace(find_candidate_pairs(g, skin));
+  pairs.replace(find_candidate_pairs(g, skin, parallel));
   ref_position.resize(g.size());
   ref_angle.resize(g.size());
   for (std::size_t i = 0; i < g.size(); ++i) {

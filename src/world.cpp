@@ -71,7 +71,7 @@ void World::step() {
   profile.predict += seconds_since(t0);
 
   t0 = Clock::now();
-  if (broadphase.needs_rebuild(grains)) broadphase.rebuild(grains, pairs);
+  if (broadphase.needs_rebuild(grains, parallel())) broadphase.rebuild(grains, pairs, parallel());
   profile.broadphase += seconds_since(t0);
 
   t0 = Clock::now();
@@ -280,7 +280,9 @@ void World::external_stage() {
   const std::size_t n = grains.size();
   ext_force_.resize(n);
   ext_torque_.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
+  // Per-grain passes (on the threads for large samples: independent per grain, so the
+  // same bits whatever the thread count).
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Fixed) {
       ext_force_[i] = Vec2{};
       ext_torque_[i] = 0.0;
@@ -290,16 +292,19 @@ void World::external_stage() {
       ext_force_[i] = -grains.force[i];
       ext_torque_[i] = -grains.torque[i];
     }
+  });
   const Vec2 g = settings_.gravity;
   if (g.x != 0.0 || g.y != 0.0)
-    for (std::size_t i = 0; i < n; ++i)
+    for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, g](std::ptrdiff_t i) {
       if (grains.motion[i] == Motion::Free) grains.force[i] += g * grains.mass[i];
+    });
   for (auto& load : loads) load->apply(*this);
-  for (std::size_t i = 0; i < n; ++i)
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Free) {
       ext_force_[i] += grains.force[i];
       ext_torque_[i] += grains.torque[i];
     }
+  });
 }
 
 void World::account_work() {

@@ -18,9 +18,11 @@ class Broadphase {
   double skin = 0.0;  ///< [m]; 0 chooses 0.1 x the median grain radius at the first build
 
   /// True when the list must be rebuilt before the narrowphase of this step.
-  bool needs_rebuild(const Grains& g) const;
+  /// With `parallel`, the grains are checked on the OpenMP threads (the answer is the
+  /// same: every grain is tested, the result is their logical or).
+  bool needs_rebuild(const Grains& g, bool parallel = false) const;
   /// Rebuilds `pairs` from the current world vertices, keeping history by key.
-  void rebuild(const Grains& g, PairList& pairs);
+  void rebuild(const Grains& g, PairList& pairs, bool parallel = false);
   std::uint64_t rebuild_count() const { return rebuilds_; }
   /// For checkpoint restore only.
   void set_rebuild_count(std::uint64_t n) { rebuilds_ = n; }
@@ -34,6 +36,6 @@ class Broadphase {
 
 /// Candidate keys from skin-inflated boxes, sorted; exposed for tests (and the brute-force
 /// cross-check there).
-std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin);
+std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bool parallel = false);
 
 }  // namespace polydem
