@@ -26,6 +26,7 @@ bool both_immobile(const Grains& g, std::size_t i, std::size_t j) {
 }  // namespace
 
 std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bool parallel) {
+  (void)parallel;  // without OpenMP the serial path is the only one
   const std::size_t n = g.size();
   std::vector<Box> box(n);
   const double h = 0.5 * skin;

@@ -39,6 +39,7 @@ void Grains::update_world(std::size_t i) {
 }
 
 void Grains::update_world_all(bool parallel) {
+  (void)parallel;  // read by the OpenMP pragma only
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(size());
 #pragma omp parallel for schedule(static) if (parallel)
   for (std::ptrdiff_t i = 0; i < n; ++i) update_world(static_cast<std::size_t>(i));

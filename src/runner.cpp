@@ -35,14 +35,6 @@ namespace {
 
 std::string num(double v) { return fmt::format("{}", v); }  // shortest round-trip form
 
-const char* motion_name(Motion m) {
-  switch (m) {
-    case Motion::Free: return "free";
-    case Motion::Fixed: return "fixed";
-    default: return "prescribed";
-  }
-}
-
 std::string scene_stem(const Scene& s) {
   std::string stem = fs::path(s.path).stem().string();
   return stem.empty() ? std::string("scene") : stem;

@@ -68,7 +68,9 @@ TEST(ContactLaw, TangentialLoadingSlipsExactlyAtCoulombLimit) {
     EXPECT_TRUE(r.sliding);
     EXPECT_DOUBLE_EQ(std::fabs(r.ft), limit);  // capped exactly at mu f_n
     EXPECT_LT(r.ft, 0.0);                      // opposes the sliding of i along +t
-    if (s > 0) EXPECT_NEAR(r.friction_loss, limit * vt * dt, 1e-9 * limit * vt * dt);
+    if (s > 0) {
+      EXPECT_NEAR(r.friction_loss, limit * vt * dt, 1e-9 * limit * vt * dt);
+    }
   }
 }
 

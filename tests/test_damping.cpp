@@ -149,7 +149,9 @@ TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
         EXPECT_LT(sc.order[s - 1], p) << "key order within a colour";
       }
       for (std::uint32_t k : {PairList::first(w.pairs.key[p]), PairList::second(w.pairs.key[p])})
-        if (w.grains.motion[k] == Motion::Free) EXPECT_EQ(owner[k]++, 0) << "colour " << c << " grain " << k;
+        if (w.grains.motion[k] == Motion::Free) {
+          EXPECT_EQ(owner[k]++, 0) << "colour " << c << " grain " << k;
+        }
     }
   }
   for (std::uint32_t s = sc.colour_start[sc.colours()]; s < sc.order.size(); ++s) ++seen[sc.order[s]];
@@ -162,7 +164,9 @@ TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
       const std::uint64_t key = w.pairs.key[p];
       EXPECT_EQ((e & ContactSchedule::kSecond) ? PairList::second(key) : PairList::first(key), i);
-      if (q > sc.incident_start[i]) EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
+      if (q > sc.incident_start[i]) {
+        EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
+      }
       ++total;
     }
   EXPECT_EQ(total, 2 * w.pairs.size());

@@ -281,8 +281,9 @@ TEST(Guards, ParallelUnitsRethrowTheLowestFailingIndex) {
       EXPECT_EQ(std::string(e.what()), "unit 3") << "jobs = " << jobs;
     }
     for (int k = 0; k <= 3; ++k) EXPECT_TRUE(ran[k]) << "unit " << k << " below the failure must run";
-    if (jobs == 1)
+    if (jobs == 1) {
       for (int k = 4; k < 10; ++k) EXPECT_FALSE(ran[k]) << "unit " << k << " started after the failure";
+    }
   }
 }
 

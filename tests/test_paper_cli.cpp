@@ -16,6 +16,7 @@
 
 #include "file_util.hpp"
 #include "process_support.hpp"
+#include "polydem/version.hpp"
 
 namespace fs = std::filesystem;
 using polydem::test::csv_rows;
@@ -85,6 +86,10 @@ TEST_F(PaperCli, EveryStepRunsAndTheReportIsWritten) {
   }
   const std::string report = slurp(dir / "a" / "report.md");
   EXPECT_EQ(report.find("Incomplete"), std::string::npos);
+  // The report names the build that made the results (every step's RunInfo "git").
+  EXPECT_NE(report.find(std::string("results made by: polydem ") + polydem::kVersion + " (git " + polydem::kGitRevision + ")"),
+            std::string::npos)
+      << report.substr(0, 600);
   for (const char* f : {"central/summary.json", "biaxial/biaxial.csv", "sweep/sweep_summary.json", "reload/summary.json"})
     EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
   // A finished run is not run over by mistake: a second run needs --force or --resume.
