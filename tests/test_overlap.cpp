@@ -1,5 +1,7 @@
 // Overlap kernel: closed forms, properties against an independent slow clip, and every
 // degenerate-case rule of docs/geometry.md.
+#include <iostream>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -467,6 +469,14 @@ TEST(Overlap, SimdLevelsBitIdentical) {
   }
   detail::set_overlap_simd_limit(-1);
   EXPECT_EQ(detail::overlap_simd_level(), best);
+  // The levels this CPU lacks were not compared: say so in the log and the XML report,
+  // so that a run on a CPU without AVX-512 is not mistaken for a full check.
+  static const char* const names[] = {"SSE2", "AVX2", "AVX-512"};
+  std::string compared;
+  for (int level = 0; level <= best; ++level) compared += std::string(level ? " = " : "") + names[level];
+  ::testing::Test::RecordProperty("simd_levels_compared", compared);
+  std::cout << "[ info     ] SIMD levels compared bit for bit: " << compared
+            << (best < 2 ? " (this CPU lacks the others: not checked here)" : "") << "\n";
 }
 
 TEST(Overlap, TwoCrossingCasesAgreeWithReference) {
