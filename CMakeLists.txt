@@ -57,7 +57,8 @@ execute_process(COMMAND ${CMAKE_COMMAND} ${POLYDEM_VERSION_ARGS} -P ${CMAKE_CURR
 add_custom_target(polydem_version
   COMMAND ${CMAKE_COMMAND} ${POLYDEM_VERSION_ARGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/git_version.cmake
   BYPRODUCTS ${POLYDEM_VERSION_HPP}
-  COMMENT "Version string (git describe)")
+  COMMENT "Version string (git describe)"
+  VERBATIM)
 
 # One concept per file: every src/*.cpp belongs to the library.
 file(GLOB POLYDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

@@ -150,37 +150,76 @@ struct Step {
   std::string note;
 };
 
-// The running step and the stop signal received, for the forwarding handler: a
-// SIGINT/SIGTERM/SIGHUP sent to `paper` alone (kill PID, not the process group) must
-// reach the step too, or the step would run on, orphaned, and a later --resume would
-// write into the same directory beside it.
+// The running step and the stop signal received, for the forwarding handler. Each step
+// runs in its own process group, so a Ctrl-C or a signal to paper's group reaches paper
+// only, and paper forwards exactly one copy: a step's handlers are one-shot
+// (run_control.cpp), and a second copy would kill it before its clean stop. A signal
+// sent to paper alone (kill PID) reaches the step the same way, instead of leaving it
+// running, orphaned, beside a later --resume.
 volatile std::sig_atomic_t g_child = 0;
 volatile std::sig_atomic_t g_signal = 0;
 
 extern "C" void forward_stop(int sig) {
+  const int saved = errno;
   g_signal = sig;
-  if (g_child > 0) kill(static_cast<pid_t>(g_child), sig);
+  // The steps stop cleanly on SIGINT and SIGTERM; a hangup is passed on as SIGTERM.
+  if (g_child > 0) kill(static_cast<pid_t>(g_child), sig == SIGHUP ? SIGTERM : sig);
+  errno = saved;
 }
 
-/// Runs `cmd` through /bin/sh (exec'd, so the signal reaches the step itself) and returns
-/// its exit code, 128 + n when it died of signal n, -1 when it cannot be started.
+/// Catches SIGINT, SIGTERM and SIGHUP for forwarding, except those the caller ignores
+/// (`nohup`, a background job): they stay ignored, and the steps inherit that.
+void install_forwarding() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old{};
+    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    struct sigaction sa{};
+    sa.sa_handler = forward_stop;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
+/// Runs `cmd` through /bin/sh (exec'd, so the signal reaches the step itself) in a new
+/// process group and returns its exit code, 128 + n when it died of signal n, -1 when it
+/// cannot be started. The stop signals are blocked while g_child is set and cleared, and
+/// the child is reaped only after g_child is cleared, so the handler never signals a pid
+/// that is not (or no longer) our step's.
 int run_child(const std::string& cmd) {
   const std::string line = "exec " + cmd;
   char sh[] = "/bin/sh", dash_c[] = "-c";
   std::vector<char> text(line.begin(), line.end());
   text.push_back('\0');
   char* argv[] = {sh, dash_c, text.data(), nullptr};
+  sigset_t stops, before, none;
+  sigemptyset(&stops);
+  sigemptyset(&none);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, sig);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setsigmask(&attr, &none);  // the child must not inherit the block below
+  sigprocmask(SIG_BLOCK, &stops, &before);
   pid_t pid = -1;
-  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, argv, environ) != 0) return -1;
+  const int rc = posix_spawn(&pid, "/bin/sh", nullptr, &attr, argv, environ);
+  posix_spawnattr_destroy(&attr);
+  if (rc != 0) {
+    sigprocmask(SIG_SETMASK, &before, nullptr);
+    return -1;
+  }
   g_child = pid;
-  if (g_signal != 0) kill(pid, g_signal);  // a signal that came before g_child was set
+  if (g_signal != 0) kill(pid, g_signal == SIGHUP ? SIGTERM : g_signal);  // came before the spawn
+  sigprocmask(SIG_SETMASK, &before, nullptr);
+  siginfo_t info{};
+  while (waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOWAIT) < 0 && errno == EINTR) {
+  }
+  sigprocmask(SIG_BLOCK, &stops, &before);
+  g_child = 0;
+  sigprocmask(SIG_SETMASK, &before, nullptr);
   int st = 0;
   while (waitpid(pid, &st, 0) < 0)
-    if (errno != EINTR) {
-      g_child = 0;
-      return -1;
-    }
-  g_child = 0;
+    if (errno != EINTR) return -1;
   if (WIFEXITED(st)) return WEXITSTATUS(st);
   if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
   return st;
@@ -222,7 +261,7 @@ std::vector<Step> read_steps_json(const json& sj, double* total) {
     s.seconds = x.value("seconds", 0.0);
     s.rc = x.value("rc", 0);
     s.skipped = x.value("skipped", false);
-    s.done = x.value("done", !s.skipped && s.rc == 0);  // files of before --resume: every listed step ran
+    s.done = x.value("done", false);  // files from before --resume: not known, so run it again
     s.note = x.value("note", "");
     steps.push_back(s);
   }
@@ -505,14 +544,23 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       ss << in.rdbuf();
       text = ss.str();
     }
-    for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, forward_stop);
+    install_forwarding();
     // --resume: the steps an earlier run of DIR finished are kept (DIR/steps.json); the
     // others continue from their own resumable state (probe and reload units, the
     // biaxial checkpoint, the sweep's units). The experiment files must be unchanged.
     double earlier_total = 0.0;
     std::map<std::string, Step> earlier;
     if (o->resume) {
-      for (const Step& s : read_steps_json(read_json(d / "steps.json"), &earlier_total)) earlier[s.name] = s;
+      const json sj = read_json(d / "steps.json");
+      // One build per run: its results would otherwise mix builds that may differ at
+      // round-off level (probe and reload units do not record their build).
+      if (sj.is_object() && sj.contains("version") && sj["version"].is_string() &&
+          sj["version"].get<std::string>() != polydem::version_string())
+        throw polydem::InputError((d / "steps.json").string(), 0, "version",
+                                  "DIR was run by " + sj["version"].get<std::string>() + ", this is " +
+                                      polydem::version_string() +
+                                      ": resume with the same build, or start again with --force");
+      for (const Step& s : read_steps_json(sj, &earlier_total)) earlier[s.name] = s;
       for (const char* name : {"central", "biaxial", "sweep", "reload"}) {
         const fs::path toml = d / "experiments" / (std::string(name) + ".toml");
         std::ifstream in(toml);
@@ -539,7 +587,9 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       // biaxial test continue; checkpointing does not change the results (docs/checkpoint.md).
       if (cmd == "biaxial") {
         s.cmdline += " --checkpoint-every 20000";
-        if (o->resume && fs::exists(d / name / "checkpoint.bin")) s.cmdline += " --resume";
+        // Killed before its first checkpoint, the test starts again (its run.json, from
+        // that attempt, would otherwise make the directory count as taken).
+        if (o->resume) s.cmdline += fs::exists(d / name / "checkpoint.bin") ? " --resume" : " --force";
       }
       if (o->resume && (cmd == "probe" || cmd == "reload")) s.cmdline += " --resume";  // the sweep resumes by itself
       if (o->force) s.cmdline += " --force";
@@ -565,6 +615,9 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     plot.cmdline = quote(exe) + " plot " + quote(d.string()) + (o->quiet ? " -q" : "");
     steps.push_back(plot);
 
+    // A new run replaces the record of an earlier one before anything runs, so a kill in
+    // its first step cannot leave that record for a --resume to trust.
+    if (!o->resume) write_steps_json(d, *o, steps, 0.0);
     std::string failed;
     int failed_rc = 0;
     auto elapsed = [&] {
@@ -611,11 +664,12 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     polydem::write_file_atomic((d / "report.md").string(), report);
     if (!failed.empty()) {
       std::cerr << "polydem paper: error: " << failed << "\n";
-      // A step stopped by a signal (exit 128 + n): so is the paper run; continue it with --resume.
-      if (failed_rc > 128 && failed_rc < 160) {
-        std::cerr << "polydem paper: continue with the same command and --resume\n";
-        return failed_rc;
-      }
+      // Stopped (a signal to paper, or a step that stopped cleanly on SIGINT/SIGTERM):
+      // exit 128 + n, to be continued with --resume. A step that crashed (a segfault, an
+      // abort, SIGKILL) is a failure: exit 3; --resume still continues it.
+      const bool stopped = g_signal != 0 || failed_rc == 128 + SIGINT || failed_rc == 128 + SIGTERM;
+      std::cerr << "polydem paper: continue with the same command and --resume\n";
+      if (stopped) return g_signal != 0 ? 128 + static_cast<int>(g_signal) : failed_rc;
       return polydem::cli::kExitSimulation;
     }
     if (!o->quiet) std::cerr << fmt::format("polydem paper: done in {:.0f} s; report: {}\n", total, (d / "report.md").string());

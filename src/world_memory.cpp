@@ -1,7 +1,7 @@
 // World::memory_breakdown: the heap bytes a world holds, container by container
-// (capacity, not size: what the process actually keeps). The memory target of a large
-// sample (docs/performance.md, "Memory") is checked against this table, and the
-// benchmark prints it beside VmRSS so that a regression names its container.
+// (capacity, not size: what the process actually keeps). The benchmark
+// (bench/step_profile.cpp) prints it beside VmRSS and VmHWM, so that a regression names
+// its container (docs/performance.md, "Memory").
 #include "polydem/world.hpp"
 
 namespace polydem {

@@ -16,8 +16,10 @@ extern char** environ;
 namespace polydem::test {
 
 /// Starts `polydem ARGS...` with stdout and stderr to `log`; returns its pid, or -1 (and
-/// a test failure) when it cannot be started.
-inline pid_t spawn_polydem(const std::vector<std::string>& args, const std::filesystem::path& log) {
+/// a test failure) when it cannot be started. With `own_group` it leads a new process
+/// group (pgid = pid), as a shell's job does, so that kill(-pid, sig) reaches the group.
+inline pid_t spawn_polydem(const std::vector<std::string>& args, const std::filesystem::path& log,
+                           bool own_group = false) {
   const std::string exe = std::string(POLYDEM_BINARY_DIR) + "/polydem";
   std::vector<std::string> all = {exe};
   all.insert(all.end(), args.begin(), args.end());
@@ -28,8 +30,15 @@ inline pid_t spawn_polydem(const std::vector<std::string>& args, const std::file
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  if (own_group) {
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, exe.c_str(), &fa, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) {
     ADD_FAILURE() << "cannot start " << exe;

@@ -1,7 +1,8 @@
 // `polydem paper` (apps/cmd_paper.cpp) end to end on tiny settings (hidden --experiment):
-// every step runs and the report is written; a run stopped by SIGTERM sent to the
-// `paper` process alone, in the middle of its sweep, and continued with --resume gives
-// the same results, file for file, as an uninterrupted run (docs/paper.md, "Resume").
+// every step runs and the report is written; a run stopped in the middle of its sweep,
+// by SIGTERM sent to the `paper` process alone or by SIGINT sent to its process group (as
+// Ctrl-C does), and continued with --resume gives the same results, file for file, as an
+// uninterrupted run (docs/paper.md, "Stopping and resuming").
 #include <sys/wait.h>
 
 #include <chrono>
@@ -103,42 +104,58 @@ TEST_F(PaperCli, EveryStepRunsAndTheReportIsWritten) {
   EXPECT_EQ(sh(paper("a") + " --resume --force 2>/dev/null"), 2);
 }
 
-TEST_F(PaperCli, SigtermDuringTheSweepThenResumeEqualsUninterrupted) {
-  ASSERT_EQ(sh(paper("a") + " 2>/dev/null"), 0);
+int count_finished_units(const fs::path& sweep) {
+  int n = 0;
+  if (fs::exists(sweep / "units"))
+    for (const auto& e : fs::directory_iterator(sweep / "units")) n += fs::exists(e.path() / "summary.json");
+  return n;
+}
 
-  // Run b: SIGTERM to the paper process alone once the sweep has finished a unit.
-  const fs::path b = dir / "b";
+/// Starts paper on `out`, waits until its sweep has finished a unit, sends `sig` to the
+/// paper process alone or (`group`) to its process group, as Ctrl-C does, and checks that
+/// the sweep stopped cleanly and the paper run with it.
+void stop_during_sweep(const PaperCli& t, const fs::path& out, int sig, bool group) {
   const pid_t pid = polydem::test::spawn_polydem(
-      {"paper", "-q", "-j", "1", "--experiment", exp, "-o", b.string()}, dir / "b.log");
+      {"paper", "-q", "-j", "1", "--experiment", t.exp, "-o", out.string()}, out.string() + ".log", group);
   ASSERT_GT(pid, 0);
-  bool unit_done = false;
-  for (int i = 0; i < 6000 && !unit_done; ++i) {  // at most 10 minutes
+  for (int i = 0; i < 6000 && count_finished_units(out / "sweep") == 0; ++i) {  // at most 10 minutes
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    if (fs::exists(b / "sweep" / "units"))
-      for (const auto& e : fs::directory_iterator(b / "sweep" / "units")) unit_done |= fs::exists(e.path() / "summary.json");
     int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) FAIL() << "paper ended before its sweep had a unit: " << slurp(dir / "b.log");
+    if (waitpid(pid, &st, WNOHANG) == pid) FAIL() << "paper ended before its sweep had a unit: " << slurp(out.string() + ".log");
   }
-  ASSERT_TRUE(unit_done);
-  kill(pid, SIGTERM);
+  ASSERT_GT(count_finished_units(out / "sweep"), 0);
+  kill(group ? -pid : pid, sig);
   int st = 0;
   ASSERT_EQ(waitpid(pid, &st, 0), pid);
-  // Either the sweep was stopped (143) or it had just finished when the signal came and
-  // the paper run stopped before its next step (also 143).
-  ASSERT_TRUE(WIFEXITED(st)) << slurp(dir / "b.log");
-  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGTERM) << slurp(dir / "b.log");
-  // The step got the signal too: nothing runs on in b once paper has exited.
-  const nlohmann::json steps = nlohmann::json::parse(slurp(b / "steps.json"));
-  EXPECT_TRUE(steps["steps"][0]["done"].get<bool>());   // central
-  EXPECT_TRUE(steps["steps"][1]["done"].get<bool>());   // biaxial
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(out.string() + ".log");
+  EXPECT_EQ(WEXITSTATUS(st), 128 + sig) << slurp(out.string() + ".log");
+  // The sweep step got exactly one copy of the signal and stopped cleanly (its own exit
+  // code for a stop, not a kill), leaving 3 of its 4 units or fewer.
+  const nlohmann::json steps = nlohmann::json::parse(slurp(out / "steps.json"));
+  EXPECT_TRUE(steps["steps"][0]["done"].get<bool>());  // central
+  EXPECT_TRUE(steps["steps"][1]["done"].get<bool>());  // biaxial
+  EXPECT_EQ(steps["steps"][2]["rc"].get<int>(), 128 + sig) << slurp(out.string() + ".log");
+  EXPECT_FALSE(steps["steps"][2]["done"].get<bool>());
   EXPECT_FALSE(steps["steps"][3]["done"].get<bool>());  // reload
-  EXPECT_NE(slurp(b / "report.md").find("Incomplete"), std::string::npos);
+  EXPECT_NE(slurp(out / "report.md").find("Incomplete"), std::string::npos);
+  // Nothing runs on in the directory once paper has exited.
+  const int units = count_finished_units(out / "sweep");
+  EXPECT_LT(units, 4);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  EXPECT_EQ(count_finished_units(out / "sweep"), units) << "the sweep ran on after paper exited";
+}
 
-  ASSERT_EQ(sh(paper("b") + " --resume 2>/dev/null"), 0);
-  expect_same_results(dir / "a", b);
-  const nlohmann::json done = nlohmann::json::parse(slurp(b / "steps.json"));
-  for (const auto& s : done["steps"]) EXPECT_TRUE(s["done"].get<bool>()) << s["name"];
-  EXPECT_EQ(slurp(b / "report.md").find("Incomplete"), std::string::npos);
+TEST_F(PaperCli, SigtermDuringTheSweepThenResumeEqualsUninterrupted) {
+  ASSERT_EQ(sh(paper("a") + " 2>/dev/null"), 0);
+  ASSERT_NO_FATAL_FAILURE(stop_during_sweep(*this, dir / "b", SIGTERM, false));  // kill PID: paper alone
+  ASSERT_NO_FATAL_FAILURE(stop_during_sweep(*this, dir / "c", SIGINT, true));    // Ctrl-C: the process group
+  for (const char* out : {"b", "c"}) {
+    ASSERT_EQ(sh(paper(out) + " --resume 2>/dev/null"), 0) << out;
+    expect_same_results(dir / "a", dir / out);
+    const nlohmann::json done = nlohmann::json::parse(slurp(dir / out / "steps.json"));
+    for (const auto& s : done["steps"]) EXPECT_TRUE(s["done"].get<bool>()) << out << " " << s["name"];
+    EXPECT_EQ(slurp(dir / out / "report.md").find("Incomplete"), std::string::npos) << out;
+  }
 }
 
 }  // namespace

@@ -63,7 +63,7 @@ struct Grains {
   /// them leaves no spare capacity (and no copies on the way).
   void reserve(std::size_t grains, std::size_t vertices);
   /// Drops the spare capacity that adding grain by grain leaves (up to 2x per array:
-  /// ~100 B per grain at 40,000 grains, docs/performance.md "Memory").
+  /// ~155 B per grain at 40,000 grains, docs/performance.md "Memory").
   void shrink_to_fit();
   /// Rescales the Gear derivatives when the time step changes from dt_old to dt_new.
   void rescale_time_step(double dt_old, double dt_new);
