@@ -1,6 +1,7 @@
 // The broadphase (broadphase.hpp): find_candidate_pairs against an independent O(N^2)
 // enumeration of the skin-inflated bounding boxes, serial and on the OpenMP threads,
-// with and without grains large enough to be kept out of the cell grid.
+// with and without grains large enough to be kept out of the cell grid (two of them
+// overlapping), with fixed grains in the grid (pairs of two immobile grains are skipped).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -53,11 +54,14 @@ Grains sample(bool with_walls) {
   o.seed = 7;
   o.shrink = 0.97;
   Grains g;
-  for (const auto& poly : generate_voronoi(o).grains) g.add(poly, 2600.0, 0, Motion::Free, {}, 0.0, 1e-7);
+  std::size_t k = 0;
+  for (const auto& poly : generate_voronoi(o).grains)  // every 7th grain fixed: immobile pairs skipped
+    g.add(poly, 2600.0, 0, (k++ % 7 == 0) ? Motion::Fixed : Motion::Free, {}, 0.0, 1e-7);
   if (with_walls) {  // radius far above 4 x the median: outside the grid
     g.add(test::box({0.015, -0.001}, 0.034, 0.002), 2600.0, 0, Motion::Fixed, {}, 0.0, 1e-7);
     g.add(test::box({-0.001, 0.0125}, 0.002, 0.029), 2600.0, 0, Motion::Fixed, {}, 0.0, 1e-7);
     g.add(test::box({0.015, 0.0125}, 0.010, 0.010), 2600.0, 0, Motion::Free, {}, 0.0, 1e-7);
+    g.add(test::box({0.018, 0.0140}, 0.010, 0.010), 2600.0, 0, Motion::Free, {}, 0.0, 1e-7);  // overlaps the last
   }
   return g;
 }
@@ -70,6 +74,10 @@ TEST(Broadphase, CandidatesEqualBruteForceSerialAndThreaded) {
     const double skin = 2e-4;
     const std::vector<std::uint64_t> expected = brute_force_pairs(g, skin);
     ASSERT_GT(expected.size(), 2 * g.size()) << "a dense sample has ~3 candidates per grain";
+    if (walls) {  // the two large free boxes are a candidate pair
+      const auto n = static_cast<std::uint32_t>(g.size());
+      EXPECT_TRUE(std::binary_search(expected.begin(), expected.end(), pair_key(n - 2, n - 1)));
+    }
     EXPECT_EQ(find_candidate_pairs(g, skin, false), expected) << "walls " << walls;
 #ifdef POLYDEM_HAVE_OPENMP
     const int before = omp_get_max_threads();
