@@ -150,34 +150,67 @@ struct Step {
   std::string note;
 };
 
-// The running step and the stop signal received, for the forwarding handler. Each step
+// The running step and the stop signal received, for the forwarding handlers. Each step
 // runs in its own process group, so a Ctrl-C or a signal to paper's group reaches paper
-// only, and paper forwards exactly one copy: a step's handlers are one-shot
-// (run_control.cpp), and a second copy would kill it before its clean stop. A signal
-// sent to paper alone (kill PID) reaches the step the same way, instead of leaving it
-// running, orphaned, beside a later --resume.
+// only, and paper forwards exactly one copy to the step's group: a step's handlers are
+// one-shot (run_control.cpp), and a second copy would kill it before its clean stop. A
+// signal sent to paper alone (kill PID) reaches the step the same way, instead of leaving
+// it running, orphaned, beside a later --resume. Job control is passed on as a shell
+// does: Ctrl-Z stops the step with paper, and fg / bg continue both.
 volatile std::sig_atomic_t g_child = 0;
 volatile std::sig_atomic_t g_signal = 0;
+
+void signal_step(int sig) {
+  if (g_child > 0) kill(-static_cast<pid_t>(g_child), sig);  // the step leads its group
+}
 
 extern "C" void forward_stop(int sig) {
   const int saved = errno;
   g_signal = sig;
-  // The steps stop cleanly on SIGINT and SIGTERM; a hangup is passed on as SIGTERM.
-  if (g_child > 0) kill(static_cast<pid_t>(g_child), sig == SIGHUP ? SIGTERM : sig);
+  // The steps stop cleanly on SIGINT and SIGTERM; hangup and quit are passed on as SIGTERM.
+  signal_step(sig == SIGINT ? SIGINT : SIGTERM);
+  signal_step(SIGCONT);  // a stopped step must run to see it
   errno = saved;
 }
 
-/// Catches SIGINT, SIGTERM and SIGHUP for forwarding, except those the caller ignores
-/// (`nohup`, a background job): they stay ignored, and the steps inherit that.
+extern "C" void forward_suspend(int) {  // SIGTSTP: stop the step, then paper itself
+  const int saved = errno;
+  signal_step(SIGSTOP);
+  std::signal(SIGTSTP, SIG_DFL);
+  raise(SIGTSTP);  // pending until this handler returns; then paper stops
+  errno = saved;
+}
+
+extern "C" void forward_continue(int) {  // SIGCONT (fg, bg): continue the step too
+  const int saved = errno;
+  signal_step(SIGCONT);
+  std::signal(SIGTSTP, forward_suspend);
+  errno = saved;
+}
+
+void catch_signal(int sig, void (*handler)(int)) {
+  struct sigaction sa{};
+  sa.sa_handler = handler;
+  sa.sa_flags = SA_RESTART;  // an interrupted write to std::cerr must not set its badbit
+  sigemptyset(&sa.sa_mask);
+  sigaction(sig, &sa, nullptr);
+}
+
+/// Installs the forwarding. A stop signal that paper was started ignoring (`nohup`, a
+/// background job) is left ignored. SIGTTOU and SIGTTIN are ignored, so that a step
+/// outside the terminal's foreground group can still write its progress there; SIGCHLD
+/// is reset to its default, so that waitid sees the steps' ends.
 void install_forwarding() {
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) {
     struct sigaction old{};
     if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
-    struct sigaction sa{};
-    sa.sa_handler = forward_stop;
-    sigemptyset(&sa.sa_mask);
-    sigaction(sig, &sa, nullptr);
+    catch_signal(sig, forward_stop);
   }
+  catch_signal(SIGTSTP, forward_suspend);
+  catch_signal(SIGCONT, forward_continue);
+  std::signal(SIGTTOU, SIG_IGN);
+  std::signal(SIGTTIN, SIG_IGN);
+  std::signal(SIGCHLD, SIG_DFL);
 }
 
 /// Runs `cmd` through /bin/sh (exec'd, so the signal reaches the step itself) in a new
@@ -194,7 +227,7 @@ int run_child(const std::string& cmd) {
   sigset_t stops, before, none;
   sigemptyset(&stops);
   sigemptyset(&none);
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, sig);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGTSTP, SIGCONT}) sigaddset(&stops, sig);
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
@@ -209,7 +242,7 @@ int run_child(const std::string& cmd) {
     return -1;
   }
   g_child = pid;
-  if (g_signal != 0) kill(pid, g_signal == SIGHUP ? SIGTERM : g_signal);  // came before the spawn
+  if (g_signal != 0) signal_step(g_signal == SIGINT ? SIGINT : SIGTERM);  // came before the spawn
   sigprocmask(SIG_SETMASK, &before, nullptr);
   siginfo_t info{};
   while (waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOWAIT) < 0 && errno == EINTR) {
@@ -531,9 +564,10 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       throw polydem::InputError("(command line)", 0, "--experiment", "--experiment replaces the settings: no --quick with it");
     if (o->resume && o->force)
       throw polydem::InputError("(command line)", 0, "--resume", "--resume keeps the finished work and --force drops it: give one");
-    if (!o->force && !o->resume && fs::exists(d / "report.md"))
-      throw polydem::InputError((d / "report.md").string(), 0, "output",
-                                "the output directory holds an earlier paper run; choose another -o DIR or pass --force");
+    if (!o->force && !o->resume && (fs::exists(d / "report.md") || fs::exists(d / "steps.json")))
+      throw polydem::InputError((d / (fs::exists(d / "report.md") ? "report.md" : "steps.json")).string(), 0, "output",
+                                "the output directory holds an earlier paper run: continue it with --resume, or "
+                                "choose another -o DIR, or start again with --force");
     fs::create_directories(d / "experiments");
     const std::string exe = self_exe();
     std::string text = experiment_text(o->quick);

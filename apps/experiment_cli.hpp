@@ -101,12 +101,18 @@ inline std::string experiment_hash(const ExperimentConfig& cfg) {
   return hash_hex(f.h);
 }
 
-/// A new run: DIR checked (check_output_dir) and created. A resumed one: `needed` (the
-/// checkpoint) must exist, unless it is empty.
+/// A new run: DIR checked (check_output_dir) and created, and an earlier run's checkpoint
+/// `needed` removed. A resumed one: `needed` (the checkpoint) must exist, unless it is
+/// empty.
 inline void open_resumable_output(const ExperimentOptions& o, bool resume, const std::string& needed) {
   if (!resume) {
     check_output_dir(o.output, o.force);
     std::filesystem::create_directories(o.output);
+    // A checkpoint of the run this one replaces (--force) must not be resumed later.
+    if (!needed.empty()) {
+      std::filesystem::remove(needed);
+      std::filesystem::remove(needed + ".prev");
+    }
   } else if (!needed.empty() && !std::filesystem::exists(needed)) {
     throw InputError(needed, 0, "resume", "no checkpoint to resume from");
   }

@@ -1,7 +1,8 @@
 // The `polydem` program: a thin dispatcher over the sub-commands in apps/cmd_*.cpp
 // (commands.hpp). Exit codes: 0 ok, 1 unexpected failure (I/O, ...), 2 bad input
 // (scene/sample file, command line, output directory), 3 simulation error,
-// 130 / 143 run stopped by SIGINT / SIGTERM after its final checkpoint (cmd_run.cpp).
+// 128 + n stopped by signal n (130 SIGINT, 143 SIGTERM; `paper` also 129 SIGHUP, 131
+// SIGQUIT) after keeping its finished work (docs/checkpoint.md), 137 killed (testing).
 #include <algorithm>
 #include <iostream>
 #include <map>

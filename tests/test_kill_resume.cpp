@@ -24,6 +24,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <regex>
@@ -143,20 +144,39 @@ std::string hash_of(const fs::path& log) {
 
 /// `base` + `--resume` when a checkpoint exists, else + `--force` (killed before the first
 /// checkpoint: nothing to resume).
-std::vector<std::string> restart_args(std::vector<std::string> base, const fs::path& out) {
-  base.push_back(fs::exists(out / "checkpoint.bin") ? "--resume" : "--force");
-  return base;
+std::vector<std::string> restart_args(const std::vector<std::string>& base, const fs::path& out) {
+  std::vector<std::string> a = base;
+  a.push_back(fs::exists(out / "checkpoint.bin") ? "--resume" : "--force");
+  return a;
+}
+
+/// The same for the unit commands (probe, reload): `--resume` once DIR/state.ckpt, their
+/// base state, exists; before it, nothing to resume.
+std::vector<std::string> restart_units(const std::vector<std::string>& base, const fs::path& out) {
+  std::vector<std::string> a = base;
+  a.push_back(fs::exists(out / "state.ckpt") ? "--resume" : "--force");
+  return a;
+}
+
+/// The JSON summary without what says how and when it was run.
+nlohmann::json results_of(const fs::path& summary) {
+  nlohmann::json j = nlohmann::json::parse(slurp(summary));
+  for (const char* k : {"wall_seconds", "jobs", "run", "command", "resumed"}) j.erase(k);
+  return j;
 }
 
 /// Kills `base` at `delays` (seconds from each start) in turn, restarting after each kill,
 /// checks the files after every kill, then lets the last restart finish. Returns its log.
+/// `restart(base, out)` gives the command of every start after the first.
+using Restart = std::function<std::vector<std::string>(const std::vector<std::string>&, const fs::path&)>;
 fs::path kill_and_restart(const std::vector<std::string>& base, const fs::path& out, const std::vector<double>& delays,
-                          bool needs_resume_flag, const std::string& label) {
+                          const Restart& restart, const std::string& label) {
   const fs::path dir = out.parent_path();
+  const bool needs_resume_flag = static_cast<bool>(restart);
   int k = 0, landed = 0;
-  auto args_now = [&] { return k == 0 || !needs_resume_flag ? base : restart_args(base, out); };
+  auto args_now = [&] { return k == 0 || !needs_resume_flag ? base : restart(base, out); };
   for (double d : delays) {
-    const bool had_ckpt = fs::exists(out / "checkpoint.bin");
+    const bool had_ckpt = fs::exists(out / "checkpoint.bin") || fs::exists(out / "state.ckpt");
     const Outcome o = launch(args_now(), dir / (label + "_kill" + std::to_string(k) + ".log"), d);
     const Integrity n = fs::exists(out) ? check_integrity(out) : Integrity{};
     std::cout << "[ info ] " << label << " kill " << k << " after " << d << " s: "
@@ -232,7 +252,7 @@ TEST(KillResume, RunKilledAtRandomMomentsEqualsUninterrupted) {
 
   // Kills at random moments, checkpoints every quarter of the run.
   const fs::path part = dir / "part";
-  const fs::path log = kill_and_restart(cmd(part, "6000"), part, delays(20261212, full, {{0.0, 0.1}, {0.15, 0.45}, {0.15, 0.45}}), true, "run");
+  const fs::path log = kill_and_restart(cmd(part, "6000"), part, delays(20261212, full, {{0.0, 0.1}, {0.15, 0.45}, {0.15, 0.45}}), restart_args, "run");
   EXPECT_EQ(hash_of(log), hash);
   EXPECT_EQ(polydem::restore_world(polydem::read_checkpoint((part / "checkpoint.bin").string()), "part").step_count,
             24000u);
@@ -282,7 +302,7 @@ TEST(KillResume, PathKilledAtRandomMomentsEqualsUninterrupted) {
   const fs::path part = dir / "part";
   // The isotropic preparation takes most of the first half of the run and writes no
   // checkpoint: the second kill comes late enough for a fresh start to have written some.
-  const fs::path log = kill_and_restart(cmd(part), part, delays(7, full, {{0.0, 0.1}, {0.6, 0.9}, {0.05, 0.2}}), true, "path");
+  const fs::path log = kill_and_restart(cmd(part), part, delays(7, full, {{0.0, 0.1}, {0.6, 0.9}, {0.05, 0.2}}), restart_args, "path");
   EXPECT_EQ(hash_of(log), hash);
   EXPECT_EQ(rows(slurp(part / "path.csv")), rows(slurp(dir / "full" / "path.csv")));
   // Restarting a path that had finished (its final checkpoint) changes nothing: this used
@@ -305,7 +325,7 @@ TEST(KillResume, SweepKilledAtRandomMomentsEqualsUninterrupted) {
   // The same command every time: an existing sweep directory is resumed. A unit takes a
   // good part of the run and only finished units survive a kill, so the second kill comes
   // late enough for a fresh start to have finished some.
-  kill_and_restart(cmd(part), part, delays(99, full, {{0.0, 0.1}, {0.5, 0.8}, {0.2, 0.5}}), false, "sweep");
+  kill_and_restart(cmd(part), part, delays(99, full, {{0.0, 0.1}, {0.5, 0.8}, {0.2, 0.5}}), nullptr, "sweep");
   // Every file of the uninterrupted sweep, byte for byte (the command line in the CSV
   // headers is the same: the same command).
   int files = 0;
@@ -317,4 +337,48 @@ TEST(KillResume, SweepKilledAtRandomMomentsEqualsUninterrupted) {
     ++files;
   }
   EXPECT_GE(files, 6);
+}
+
+TEST(KillResume, BiaxialKilledAtRandomMomentsEqualsUninterrupted) {
+  const fs::path dir = temp_dir("biaxial");
+  const std::string exp = polydem::test::small_experiment_path();  // 8 x 8 grains
+  auto cmd = [&](const fs::path& out) {
+    return std::vector<std::string>{"biaxial", exp, "-q", "-o", out.string(), "--checkpoint-every", "3000"};
+  };
+  const double full = seconds_of(cmd(dir / "full"), dir / "full.log");
+  std::cout << "[ info ] uninterrupted biaxial: " << full << " s\n";
+  const fs::path part = dir / "part";
+  kill_and_restart(cmd(part), part, delays(31, full, {{0.0, 0.1}, {0.4, 0.8}, {0.1, 0.3}}), restart_args, "biaxial");
+  EXPECT_EQ(rows(slurp(part / "biaxial.csv")), rows(slurp(dir / "full" / "biaxial.csv")));
+}
+
+/// A unit command (probe, reload) on `exp` in `dir`, uninterrupted and killed at random
+/// moments (seed) with restarts: the same `tables` (CSV rows) and summary.
+static void unit_command_killed_equals_uninterrupted(const std::string& command, const std::string& exp, const fs::path& dir,
+                                                     std::uint64_t seed, const std::vector<std::string>& tables) {
+  auto cmd = [&](const fs::path& out) {
+    return std::vector<std::string>{command, exp, "-q", "-j", "2", "-o", out.string()};
+  };
+  const double full = seconds_of(cmd(dir / "full"), dir / "full.log");
+  std::cout << "[ info ] uninterrupted " << command << ": " << full << " s\n";
+  const fs::path part = dir / "part";
+  kill_and_restart(cmd(part), part, delays(seed, full, {{0.0, 0.1}, {0.5, 0.9}, {0.2, 0.6}}), restart_units, command);
+  for (const std::string& f : tables) EXPECT_EQ(rows(slurp(part / f)), rows(slurp(dir / "full" / f))) << f;
+  EXPECT_EQ(results_of(part / "summary.json"), results_of(dir / "full" / "summary.json"));
+}
+
+TEST(KillResume, ProbeKilledAtRandomMomentsEqualsUninterrupted) {
+  const fs::path dir = temp_dir("probe");
+  // 6 x 6 grains, 4 directions; seed 2 (seed 1 at this size finds no equilibrium at q = p/4).
+  const std::string exp = polydem::test::edited_copy(polydem::test::tiny_sweep_experiment(dir),
+                                                     {{"seed = 1", "seed = 2"}, {"seed = 1", "seed = 2"}}, "",
+                                                     dir / "probe.toml");
+  unit_command_killed_equals_uninterrupted("probe", exp, dir, 47, {"envelope.csv", "paths.csv"});
+}
+
+TEST(KillResume, ReloadKilledAtRandomMomentsEqualsUninterrupted) {
+  const fs::path dir = temp_dir("reload");
+  const fs::path exp = dir / "reload.toml";
+  std::ofstream(exp) << polydem::test::tiny_reload_experiment_text();  // 6 x 6 grains, 4 + 1 reloads
+  unit_command_killed_equals_uninterrupted("reload", exp.string(), dir, 53, {"reload.csv", "contours.csv"});
 }

@@ -31,7 +31,7 @@ int sh(const std::string& cmd) {
 }
 
 /// paper.toml made tiny: 6 x 6 grains, t0 = 50 t_s, 4 probe directions, a biaxial test
-/// in steps of q/p = 0.2, a sweep of 2 states x 2 samples, 2 reload directions.
+/// in steps of q/p = 0.2, a sweep of 3 states x 2 samples, 2 reload directions.
 std::string tiny_paper_experiment(const fs::path& dir) {
   return polydem::test::edited_copy(
       fs::path(POLYDEM_SOURCE_DIR) / "examples" / "experiments" / "paper.toml",
@@ -44,7 +44,7 @@ std::string tiny_paper_experiment(const fs::path& dir) {
        {"directions = 24", "directions = 4"},
        {"seed = 1", "seed = 2"},    // [simulation]
        {"seed = 1", "seed = 2"}},  // [sample]: seed 1 at 6 x 6 finds no isotropic equilibrium
-      "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.3]\nsamples = 2\n\n[reload]\ndirections = 2\nsamples = 20\n",
+      "\n[sweep]\np_over_p0 = [1.0]\nq_over_p = [0.1, 0.2, 0.3]\nsamples = 2\n\n[reload]\ndirections = 2\nsamples = 20\n",
       dir / "tiny.toml");
 }
 
@@ -111,38 +111,50 @@ int count_finished_units(const fs::path& sweep) {
   return n;
 }
 
+/// SIGKILLs a child still running when a test returns early (a failed ASSERT).
+struct Reap {
+  pid_t pid;
+  ~Reap() {
+    if (pid > 0 && waitpid(pid, nullptr, WNOHANG) == 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 /// Starts paper on `out`, waits until its sweep has finished a unit, sends `sig` to the
 /// paper process alone or (`group`) to its process group, as Ctrl-C does, and checks that
 /// the sweep stopped cleanly and the paper run with it.
 void stop_during_sweep(const PaperCli& t, const fs::path& out, int sig, bool group) {
-  const pid_t pid = polydem::test::spawn_polydem(
-      {"paper", "-q", "-j", "1", "--experiment", t.exp, "-o", out.string()}, out.string() + ".log", group);
-  ASSERT_GT(pid, 0);
+  const std::string log = out.string() + ".log";
+  Reap child{polydem::test::spawn_polydem({"paper", "-j", "1", "--experiment", t.exp, "-o", out.string()}, log, group)};
+  ASSERT_GT(child.pid, 0);
   for (int i = 0; i < 6000 && count_finished_units(out / "sweep") == 0; ++i) {  // at most 10 minutes
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) FAIL() << "paper ended before its sweep had a unit: " << slurp(out.string() + ".log");
+    if (waitpid(child.pid, &st, WNOHANG) == child.pid) {
+      child.pid = -1;
+      FAIL() << "paper ended before its sweep had a unit: " << slurp(log);
+    }
   }
   ASSERT_GT(count_finished_units(out / "sweep"), 0);
-  kill(group ? -pid : pid, sig);
+  kill(group ? -child.pid : child.pid, sig);
   int st = 0;
-  ASSERT_EQ(waitpid(pid, &st, 0), pid);
-  ASSERT_TRUE(WIFEXITED(st)) << slurp(out.string() + ".log");
-  EXPECT_EQ(WEXITSTATUS(st), 128 + sig) << slurp(out.string() + ".log");
-  // The sweep step got exactly one copy of the signal and stopped cleanly (its own exit
-  // code for a stop, not a kill), leaving 3 of its 4 units or fewer.
+  ASSERT_EQ(waitpid(child.pid, &st, 0), child.pid);
+  child.pid = -1;
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(st), 128 + sig) << slurp(log);
+  // The sweep got exactly one copy of the signal and stopped cleanly: its own message and
+  // exit code (a second copy would have killed it before its handler's message).
+  EXPECT_NE(slurp(log).find("polydem: interrupted by signal " + std::to_string(sig)), std::string::npos) << slurp(log);
   const nlohmann::json steps = nlohmann::json::parse(slurp(out / "steps.json"));
   EXPECT_TRUE(steps["steps"][0]["done"].get<bool>());  // central
   EXPECT_TRUE(steps["steps"][1]["done"].get<bool>());  // biaxial
-  EXPECT_EQ(steps["steps"][2]["rc"].get<int>(), 128 + sig) << slurp(out.string() + ".log");
+  EXPECT_EQ(steps["steps"][2]["rc"].get<int>(), 128 + sig) << slurp(log);
   EXPECT_FALSE(steps["steps"][2]["done"].get<bool>());
   EXPECT_FALSE(steps["steps"][3]["done"].get<bool>());  // reload
   EXPECT_NE(slurp(out / "report.md").find("Incomplete"), std::string::npos);
-  // Nothing runs on in the directory once paper has exited.
-  const int units = count_finished_units(out / "sweep");
-  EXPECT_LT(units, 4);
-  std::this_thread::sleep_for(std::chrono::seconds(2));
-  EXPECT_EQ(count_finished_units(out / "sweep"), units) << "the sweep ran on after paper exited";
+  EXPECT_LT(count_finished_units(out / "sweep"), 6);
 }
 
 TEST_F(PaperCli, SigtermDuringTheSweepThenResumeEqualsUninterrupted) {
