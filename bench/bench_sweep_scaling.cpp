@@ -18,6 +18,9 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -31,41 +34,20 @@ namespace {
 
 using namespace polydem;
 
-constexpr const char* kToml = R"TOML(
-[simulation]
-dt_factor = 0.03
-seed = 1
-
-[[material]]
-name = "grain"
-density = 2600.0
-kn = 160e6
-kt_over_kn = 0.33
-mu = 0.25
-tr_over_ts = 0.1
-gammat_over_gamman = 0.33
-
-[sample]
-nx = 20
-ny = 20
-width = 0.02
-height = 0.02
-seed = 1
-shrink = 0.99
-
-[membrane]
-theta_th_deg = 45.0
-
-[loading]
-t0_over_ts = 100.0
-
-[preparation]
-p0_over_kn = 1e-3
-
-[probes]
-q_over_p = 0.25
-drift_correction = false
-)TOML";
+/// examples/experiments/paper.toml with t_0 = 100 t_s and no drift correction ([probes]
+/// is its last table, so the key is appended there).
+std::string experiment_text() {
+  const std::string path = std::string(POLYDEM_SOURCE_DIR) + "/examples/experiments/paper.toml";
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string s = ss.str();
+  const std::string from = "t0_over_ts = 1250.0";
+  const auto at = s.find(from);
+  if (!in || at == std::string::npos) throw std::runtime_error("bench_sweep_scaling: cannot read t0_over_ts of " + path);
+  s.replace(at, from.size(), "t0_over_ts = 100.0");
+  return s + "drift_correction = false\n";
+}
 
 struct Base {
   ExperimentConfig cfg;
@@ -75,7 +57,7 @@ struct Base {
 const Base& base() {
   static const Base b = [] {
     Base r;
-    r.cfg = load_experiment_from_string(kToml, "bench_sweep_scaling.cpp (embedded)");
+    r.cfg = load_experiment_from_string(experiment_text(), "paper.toml (bench_sweep_scaling.cpp)");
     r.state = make_specimen(r.cfg);
     const std::vector<StressPoint> targets = {StressPoint{r.cfg.p0, r.cfg.p0},
                                               StressPoint::from_pq(r.cfg.p0, r.cfg.probes.q_over_p * r.cfg.p0)};
