@@ -18,6 +18,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -258,6 +259,15 @@ int run_child(const std::string& cmd) {
   return st;
 }
 
+/// The whole file, or nothing when it cannot be read.
+std::optional<std::string> read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 json read_json(const fs::path& p) {
   std::ifstream in(p);
   if (!in) return json();
@@ -381,13 +391,8 @@ std::string make_report(const Options& o, const std::vector<Step>& steps, double
     << ")" << (all_versions.size() > 1 ? " (**more than one build**: see the steps)" : "") << "\n";
   r << "- report written by: " << polydem::version_string() << "\n";
   r << "- command line: `" << polydem::cli::command_line() << "`\n";
-  bool quick = o.quick;
-  {
-    std::ifstream in(d / "experiments" / "central.toml");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    quick = quick || ss.str().find("# --quick") != std::string::npos;
-  }
+  const bool quick =
+      o.quick || read_text(d / "experiments" / "central.toml").value_or("").find("# --quick") != std::string::npos;
   r << "- settings: " << (quick ? "**--quick** (reduced: see docs/paper.md)" : "full (the paper's)") << "\n";
   if (steps.empty())
     r << "- report rewritten with --report-only: steps and wall times not known (no steps.json)\n";
@@ -572,11 +577,9 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     const std::string exe = self_exe();
     std::string text = experiment_text(o->quick);
     if (!o->experiment.empty()) {
-      std::ifstream in(o->experiment);
-      if (!in) throw polydem::InputError(o->experiment, 0, "--experiment", "cannot read the file");
-      std::stringstream ss;
-      ss << in.rdbuf();
-      text = ss.str();
+      const std::optional<std::string> t = read_text(o->experiment);
+      if (!t) throw polydem::InputError(o->experiment, 0, "--experiment", "cannot read the file");
+      text = *t;
     }
     install_forwarding();
     // --resume: the steps an earlier run of DIR finished are kept (DIR/steps.json); the
@@ -597,11 +600,8 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       for (const Step& s : read_steps_json(sj, &earlier_total)) earlier[s.name] = s;
       for (const char* name : {"central", "biaxial", "sweep", "reload"}) {
         const fs::path toml = d / "experiments" / (std::string(name) + ".toml");
-        std::ifstream in(toml);
-        if (!in) continue;
-        std::stringstream ss;
-        ss << in.rdbuf();
-        if (ss.str() != text)
+        const std::optional<std::string> written = read_text(toml);
+        if (written && *written != text)
           throw polydem::InputError(toml.string(), 0, "--resume",
                                     std::string("DIR was run with other settings (") +
                                         (o->quick ? "not --quick" : "--quick") + "?): resume with the same options");
