@@ -6,7 +6,9 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 #include <utility>
 
 namespace polydem {
@@ -104,20 +106,31 @@ class Builder {
   std::span<const Vec2> wv_;
   std::span<const u32> off_;
   double theta_;
-  std::vector<u32> owner_;                 // global vertex -> grain
-  std::vector<u32> rep_of_;                // global vertex -> unique-position index
-  std::vector<Vec2> pos_;                  // unique positions
+  // The builder indexes every vertex of the sample, and its first build is the peak of a
+  // run's memory (docs/performance.md, "Memory"), so per vertex it keeps two 4-byte
+  // indices and its cell entry only: a unique position is read through its
+  // representative (`pos`), a vertex's grain is found in the offsets (`owner`), the
+  // membrane's links (proportional to the boundary) are maps, and the query stamps are
+  // per cell.
   std::vector<u32> rep_first_, rep_members_;  // CSR: unique position -> global vertices (ascending)
   Grid grid_;
   double diag_ = 0.0;  // diagonal of the bounding box of all vertices
   std::vector<u32> cell_start_, cell_pts_;    // CSR: cell -> unique positions (ascending)
-  std::vector<u32> gcell_start_, gcell_grains_;  // CSR: cell -> grains whose bounding box meets it
+  Grid ggrid_;  // for the grains: about one grain per cell
+  std::vector<u32> gcell_start_, gcell_grains_;  // CSR: ggrid_ cell -> grains whose bounding box meets it
   std::vector<u32> gstamp_;                      // per grain, for crosses_grain
   u32 gstamp_id_ = 0;
-  std::vector<std::vector<std::pair<u32, u32>>> edge_cells_;  // cell -> (start, end) edges (lazy)
-  std::vector<u32> next_, prev_;
-  std::vector<char> in_;
-  std::vector<u32> stamp_;
+  // cell -> membrane edges (start, end) meeting it: a list per cell, newest first,
+  // threaded through edge_nodes_ (lazy; stale entries are skipped by the readers)
+  struct EdgeNode {
+    u32 a, b, next;
+  };
+  std::vector<u32> edge_head_;
+  std::vector<EdgeNode> edge_nodes_;
+  // The membrane as a doubly linked list of unique positions; a position is on the
+  // membrane iff it has a successor (positions are only ever inserted).
+  std::unordered_map<u32, u32> next_, prev_;
+  std::vector<u32> cell_stamp_;  // per grid_ cell, for nearest_candidate
   u32 stamp_id_ = 0;
   u32 start_ = kNone;
 
@@ -129,57 +142,63 @@ class Builder {
     if (!(theta_ >= 0.0 && theta_ < M_PI)) throw std::invalid_argument("build_membrane: theta_th must be in [0, pi)");
     for (const Vec2& p : wv_)
       if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw std::invalid_argument("build_membrane: non-finite vertex");
-    owner_.resize(wv_.size());
-    for (u32 g = 0; g + 1 < off_.size(); ++g)
-      for (u32 k = off_[g]; k < off_[g + 1]; ++k) owner_[k] = g;
+  }
+
+  /// Position of unique position u: that of its representative (lowest global index).
+  Vec2 pos(u32 u) const { return wv_[rep_members_[rep_first_[u]]]; }
+  /// Grain owning global vertex gv.
+  u32 owner(u32 gv) const {
+    return static_cast<u32>(std::upper_bound(off_.begin(), off_.end(), gv) - off_.begin() - 1);
   }
 
   // Vertices at identical positions (touching grains) are merged; the representative
   // is the lowest global index, so the output is independent of sort stability.
   void dedupe() {
     const std::size_t n = wv_.size();
-    struct Key {
-      double x, y;
-      u32 i;
-    };
-    std::vector<Key> keys(n);
-    for (std::size_t i = 0; i < n; ++i) keys[i] = {wv_[i].x, wv_[i].y, static_cast<u32>(i)};
-    std::sort(keys.begin(), keys.end(), [](const Key& p, const Key& q) {
-      if (p.x != q.x) return p.x < q.x;
-      if (p.y != q.y) return p.y < q.y;
-      return p.i < q.i;
+    // Sorted by (x, y, index), the vertices of one position are consecutive and
+    // ascending, so the sorted index list is the member list of the CSR.
+    std::vector<u32>& order = rep_members_;
+    order.resize(n);
+    std::iota(order.begin(), order.end(), u32{0});
+    std::sort(order.begin(), order.end(), [this](u32 p, u32 q) {
+      const Vec2 a = wv_[p], b = wv_[q];
+      if (a.x != b.x) return a.x < b.x;
+      if (a.y != b.y) return a.y < b.y;
+      return p < q;
     });
-    std::vector<u32> order(n);
-    for (std::size_t i = 0; i < n; ++i) order[i] = keys[i].i;
-    rep_of_.assign(n, 0);
+    auto starts = [&](std::size_t i) { return i == 0 || !(wv_[order[i]] == wv_[order[i - 1]]); };
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) m += starts(i);
     rep_first_.clear();
-    rep_members_.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i == 0 || !(wv_[order[i]] == wv_[order[i - 1]])) {
-        rep_first_.push_back(static_cast<u32>(rep_members_.size()));
-        pos_.push_back(wv_[order[i]]);
-      }
-      rep_members_.push_back(order[i]);
-      rep_of_[order[i]] = static_cast<u32>(pos_.size() - 1);
-    }
-    rep_first_.push_back(static_cast<u32>(rep_members_.size()));
-    const std::size_t m = pos_.size();
-    next_.assign(m, kNone);
-    prev_.assign(m, kNone);
-    in_.assign(m, 0);
-    stamp_.assign(m, 0);
+    rep_first_.reserve(m + 1);
+    for (std::size_t i = 0; i < n; ++i)
+      if (starts(i)) rep_first_.push_back(static_cast<u32>(i));
+    rep_first_.push_back(static_cast<u32>(n));
+  }
+
+  u32 next(u32 a) const {
+    const auto it = next_.find(a);
+    return it == next_.end() ? kNone : it->second;
+  }
+  u32 prev(u32 a) const { return prev_.at(a); }
+  bool on_membrane(u32 a) const { return next_.count(a) != 0; }
+  void link(u32 a, u32 b) {
+    next_[a] = b;
+    prev_[b] = a;
   }
 
   void build_grid() {
-    double xmin = pos_[0].x, xmax = xmin, ymin = pos_[0].y, ymax = ymin;
-    for (const Vec2& p : pos_) {
+    const u32 m = static_cast<u32>(rep_first_.size() - 1);
+    double xmin = pos(0).x, xmax = xmin, ymin = pos(0).y, ymax = ymin;
+    for (u32 u = 0; u < m; ++u) {
+      const Vec2 p = pos(u);
       xmin = std::min(xmin, p.x); xmax = std::max(xmax, p.x);
       ymin = std::min(ymin, p.y); ymax = std::max(ymax, p.y);
     }
     const double w = xmax - xmin, hgt = ymax - ymin;
     const double ext = std::max(w, hgt);
     diag_ = std::hypot(w, hgt);
-    const double n = static_cast<double>(pos_.size());
+    const double n = static_cast<double>(m);
     double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 1.5;
     if (!(h > 0.0)) h = 1.0;
     h = std::max(h, ext / 4096.0);
@@ -189,45 +208,56 @@ class Builder {
     grid_.nx = std::max(1, static_cast<int>(std::floor(w / h)) + 1);
     grid_.ny = std::max(1, static_cast<int>(std::floor(hgt / h)) + 1);
     const std::size_t cells = static_cast<std::size_t>(grid_.nx) * grid_.ny;
-    cell_start_.assign(cells + 1, 0);
-    std::vector<std::size_t> cell_of(pos_.size());
-    for (std::size_t i = 0; i < pos_.size(); ++i) {
-      cell_of[i] = grid_.id(grid_.cx(pos_[i].x), grid_.cy(pos_[i].y));
-      ++cell_start_[cell_of[i] + 1];
-    }
-    for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
-    cell_pts_.resize(pos_.size());
-    std::vector<u32> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < pos_.size(); ++i) cell_pts_[fill[cell_of[i]]++] = static_cast<u32>(i);
-    edge_cells_.assign(cells, {});
+    build_csr(cells, cell_start_, cell_pts_, [&](auto&& add) {
+      for (u32 u = 0; u < m; ++u) {
+        const Vec2 p = pos(u);
+        add(grid_.id(grid_.cx(p.x), grid_.cy(p.y)), u);
+      }
+    });
+    edge_head_.assign(cells, kNone);
+    edge_nodes_.clear();
+    cell_stamp_.assign(cells, 0);
     // grains by bounding box, for the "vertex strictly inside another grain" test
     const u32 ng = static_cast<u32>(off_.size() - 1);
     gstamp_.assign(ng, 0);
-    gcell_start_.assign(cells + 1, 0);
+    const double hg = std::max(std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    ggrid_ = {xmin, ymin, hg, std::max(1, static_cast<int>(std::floor(w / hg)) + 1),
+              std::max(1, static_cast<int>(std::floor(hgt / hg)) + 1)};
     auto for_grain_cells = [&](u32 g, auto&& f) {
       double gx0 = wv_[off_[g]].x, gx1 = gx0, gy0 = wv_[off_[g]].y, gy1 = gy0;
       for (u32 k = off_[g] + 1; k < off_[g + 1]; ++k) {
         gx0 = std::min(gx0, wv_[k].x); gx1 = std::max(gx1, wv_[k].x);
         gy0 = std::min(gy0, wv_[k].y); gy1 = std::max(gy1, wv_[k].y);
       }
-      for (int iy = grid_.cy(gy0); iy <= grid_.cy(gy1); ++iy)
-        for (int ix = grid_.cx(gx0); ix <= grid_.cx(gx1); ++ix) f(grid_.id(ix, iy));
+      for (int iy = ggrid_.cy(gy0); iy <= ggrid_.cy(gy1); ++iy)
+        for (int ix = ggrid_.cx(gx0); ix <= ggrid_.cx(gx1); ++ix) f(ggrid_.id(ix, iy));
     };
-    for (u32 g = 0; g < ng; ++g) for_grain_cells(g, [&](std::size_t c) { ++gcell_start_[c + 1]; });
-    for (std::size_t c = 0; c < cells; ++c) gcell_start_[c + 1] += gcell_start_[c];
-    gcell_grains_.resize(gcell_start_[cells]);
-    std::vector<u32> gfill(gcell_start_.begin(), gcell_start_.end() - 1);
-    for (u32 g = 0; g < ng; ++g) for_grain_cells(g, [&](std::size_t c) { gcell_grains_[gfill[c]++] = g; });
+    build_csr(static_cast<std::size_t>(ggrid_.nx) * ggrid_.ny, gcell_start_, gcell_grains_, [&](auto&& add) {
+      for (u32 g = 0; g < ng; ++g) for_grain_cells(g, [&](std::size_t c) { add(c, g); });
+    });
+  }
+
+  // Cell -> items CSR by counting sort, items in the order `each` gives them. `each(add)`
+  // calls add(cell, item) for every entry and is run twice (count, then fill), so no
+  // per-entry cell index is stored; start[c + 1] serves as the fill pointer of cell c.
+  template <class Each>
+  static void build_csr(std::size_t cells, std::vector<u32>& start, std::vector<u32>& items, Each&& each) {
+    start.assign(cells + 2, 0);
+    each([&](std::size_t c, u32) { ++start[c + 2]; });
+    for (std::size_t c = 0; c < cells; ++c) start[c + 2] += start[c + 1];
+    items.resize(start[cells + 1]);
+    each([&](std::size_t c, u32 item) { items[start[c + 1]++] = item; });
+    start.pop_back();
   }
 
   // True when segment (p, q) properly crosses an edge of some grain, i.e. would pass
   // through a grain's interior (touching at end points does not count).
   bool crosses_grain(u32 p, u32 q) {
-    const Vec2 pp = pos_[p], pq = pos_[q];
+    const Vec2 pp = pos(p), pq = pos(q);
     const Vec2 seg[2] = {pp, pq};
     bool hit = false;
     ++gstamp_id_;
-    grid_.cover(seg, 2, [&](std::size_t c) {
+    ggrid_.cover(seg, 2, [&](std::size_t c) {
       for (u32 i = gcell_start_[c]; i < gcell_start_[c + 1] && !hit; ++i) {
         const u32 g = gcell_grains_[i];
         if (gstamp_[g] == gstamp_id_) continue;
@@ -245,8 +275,8 @@ class Builder {
   // True when position p lies strictly inside some grain (possible only where grains
   // overlap): such a vertex is not on the outer contour of the union of grains.
   bool covered(u32 p) const {
-    const Vec2 q = pos_[p];
-    const std::size_t c = grid_.id(grid_.cx(q.x), grid_.cy(q.y));
+    const Vec2 q = pos(p);
+    const std::size_t c = ggrid_.id(ggrid_.cx(q.x), ggrid_.cy(q.y));
     for (u32 i = gcell_start_[c]; i < gcell_start_[c + 1]; ++i) {
       const u32 g = gcell_grains_[i];
       bool inside = true;
@@ -262,57 +292,58 @@ class Builder {
   // Andrew's monotone chain on the unique positions (already sorted by x, then y);
   // collinear points are dropped here and re-inserted by the refinement (height 0).
   void hull() {
-    const u32 m = static_cast<u32>(pos_.size());
-    std::vector<u32> h;
-    h.reserve(2 * m);
+    const u32 m = static_cast<u32>(rep_first_.size() - 1);
+    std::vector<u32> h;  // grows to the hull's size (no 2m reserve: the hull of a packing is short)
     for (u32 i = 0; i < m; ++i) {
-      while (h.size() >= 2 && orient(pos_[h[h.size() - 2]], pos_[h.back()], pos_[i]) <= 0.0) h.pop_back();
+      while (h.size() >= 2 && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
       h.push_back(i);
     }
     const std::size_t lower = h.size() + 1;
     for (u32 i = m - 1; i-- > 0;) {
-      while (h.size() >= lower && orient(pos_[h[h.size() - 2]], pos_[h.back()], pos_[i]) <= 0.0) h.pop_back();
+      while (h.size() >= lower && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
       h.push_back(i);
     }
     h.pop_back();
     if (h.size() < 3) throw std::invalid_argument("build_membrane: all vertices are collinear");
     for (std::size_t k = 0; k < h.size(); ++k) {
       const u32 a = h[k], b = h[(k + 1) % h.size()];
-      next_[a] = b;
-      prev_[b] = a;
-      in_[a] = 1;
+      link(a, b);
       add_edge(a, b);
     }
     start_ = h[0];
   }
 
   void add_edge(u32 a, u32 b) {
-    const Vec2 seg[2] = {pos_[a], pos_[b]};
-    grid_.cover(seg, 2, [&](std::size_t c) { edge_cells_[c].emplace_back(a, b); });
+    const Vec2 seg[2] = {pos(a), pos(b)};
+    grid_.cover(seg, 2, [&](std::size_t c) {
+      edge_nodes_.push_back({a, b, edge_head_[c]});
+      edge_head_[c] = static_cast<u32>(edge_nodes_.size() - 1);
+    });
   }
 
   // True when the new edge (p, q) would touch or cross any current membrane edge other
   // than the replaced edge (ra, rb); shared endpoints only count when the edges overlap.
   bool edge_blocked(u32 p, u32 q, u32 ra, u32 rb) {
-    const Vec2 seg[2] = {pos_[p], pos_[q]};
+    const Vec2 seg[2] = {pos(p), pos(q)};
     bool blocked = false;
-    ++stamp_id_;
     grid_.cover(seg, 2, [&](std::size_t c) {
       if (blocked) return;
-      for (const auto& [u, v] : edge_cells_[c]) {
-        if (next_[u] != v || !in_[u]) continue;  // stale entry
+      // The verdict is order-independent (blocked by any edge), so the list order of a
+      // cell does not matter.
+      for (u32 e = edge_head_[c]; e != kNone; e = edge_nodes_[e].next) {
+        const u32 u = edge_nodes_[e].a, v = edge_nodes_[e].b;
+        // An edge in several cells is tested again in each (same verdict).
+        if (next(u) != v) continue;  // stale entry
         if (u == ra && v == rb) continue;
-        if (stamp_[u] == stamp_id_) continue;
-        stamp_[u] = stamp_id_;
         const bool su = (u == p || u == q), sv = (v == p || v == q);
         if (su && sv) { blocked = true; return; }
         if (su || sv) {
           const u32 shared = su ? u : v, other_e = su ? v : u, other_n = (shared == p) ? q : p;
-          const Vec2 s = pos_[shared];
-          if (same_dir(pos_[other_e] - s, pos_[other_n] - s)) { blocked = true; return; }
+          const Vec2 s = pos(shared);
+          if (same_dir(pos(other_e) - s, pos(other_n) - s)) { blocked = true; return; }
           continue;
         }
-        if (segments_intersect(pos_[p], pos_[q], pos_[u], pos_[v])) { blocked = true; return; }
+        if (segments_intersect(pos(p), pos(q), pos(u), pos(v))) { blocked = true; return; }
       }
     });
     return blocked;
@@ -323,7 +354,7 @@ class Builder {
   bool grain_cone_hit(u32 at, Vec2 d1, Vec2 d2) const {
     for (u32 k = rep_first_[at]; k < rep_first_[at + 1]; ++k) {
       const u32 gv = rep_members_[k];
-      const u32 g = owner_[gv];
+      const u32 g = owner(gv);
       const u32 b = off_[g], e = off_[g + 1];
       const u32 nx = (gv + 1 == e) ? b : gv + 1;
       const u32 pv = (gv == b) ? e - 1 : gv - 1;
@@ -337,7 +368,7 @@ class Builder {
   // side (or on the segment) with bending angle at c <= theta, of minimal height above
   // the edge line; ties by lowest index. kNone when none.
   u32 nearest_candidate(u32 a, u32 b) {
-    const Vec2 pa = pos_[a], pb = pos_[b];
+    const Vec2 pa = pos(a), pb = pos(b);
     const Vec2 ab = pb - pa;
     const double len = norm(ab);
     const Vec2 nrm = perp(ab) / len;
@@ -359,12 +390,13 @@ class Builder {
       const double hi = std::min((k + 1) * band, hmax);
       const Vec2 quad[4] = {pa - ext + nrm * lo, pb + ext + nrm * lo, pb + ext + nrm * hi, pa - ext + nrm * hi};
       grid_.cover(quad, 4, [&](std::size_t c) {
+        // Bands overlap cells; a cell's points were all examined on its first visit.
+        if (cell_stamp_[c] == stamp_id_) return;
+        cell_stamp_[c] = stamp_id_;
         for (u32 i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
           const u32 p = cell_pts_[i];
-          if (stamp_[p] == stamp_id_) continue;
-          stamp_[p] = stamp_id_;
           if (p == a || p == b) continue;
-          const Vec2 pc = pos_[p];
+          const Vec2 pc = pos(p);
           const double s = cross(ab, pc - pa);
           if (s < 0.0 || s > best_s || (s == best_s && p > best)) continue;
           const double bend = std::atan2(std::abs(s), dot(pc - pa, pb - pc));  // abs: s may be -0.0
@@ -380,11 +412,11 @@ class Builder {
   }
 
   bool try_refine(u32 a, u32 b, u32 c) {
-    if (in_[c]) return false;
+    if (on_membrane(c)) return false;
     // A vertex inside an overlapping grain: digging to it would cut that grain, and any
     // deeper vertex would leave it outside; keep the edge.
     if (covered(c)) return false;
-    const Vec2 pa = pos_[a], pb = pos_[b], pc = pos_[c];
+    const Vec2 pa = pos(a), pb = pos(b), pc = pos(c);
     const double s = cross(pb - pa, pc - pa);
     if (s > 0.0) {
       // The removed triangle (a, b, c) must not cut into a grain that has a vertex at a
@@ -400,9 +432,8 @@ class Builder {
     // it (possible for thin, deep triangles): the new edges must not cross grain edges.
     if (s > 0.0 && (crosses_grain(a, c) || crosses_grain(c, b))) return false;
     if (folds(a, b, c)) return false;
-    next_[a] = c; prev_[c] = a;
-    next_[c] = b; prev_[b] = c;
-    in_[c] = 1;
+    link(a, c);
+    link(c, b);
     add_edge(a, c);
     add_edge(c, b);
     return true;
@@ -415,9 +446,9 @@ class Builder {
   // beta >= -theta keeps holding there, unless the new turn exceeds pi: folding back
   // (which atan2 would report wrapped to a negative angle, missed when theta is large).
   bool folds(u32 a, u32 b, u32 c) const {
-    const Vec2 pa = pos_[a], pb = pos_[b], pc = pos_[c];
-    const double beta_a = turn(pa - pos_[prev_[a]], pb - pa);
-    const double beta_b = turn(pb - pa, pos_[next_[b]] - pb);
+    const Vec2 pa = pos(a), pb = pos(b), pc = pos(c);
+    const double beta_a = turn(pa - pos(prev(a)), pb - pa);
+    const double beta_b = turn(pb - pa, pos(next(b)) - pb);
     const double alpha_a = turn(pb - pa, pc - pa);
     const double alpha_b = turn(pb - pc, pb - pa);
     return !(beta_a + alpha_a < M_PI) || !(beta_b + alpha_b < M_PI);
@@ -426,15 +457,15 @@ class Builder {
   void refine() {
     std::vector<std::pair<u32, u32>> work;
     for (u32 a = start_;;) {
-      work.emplace_back(a, next_[a]);
-      a = next_[a];
+      work.emplace_back(a, next(a));
+      a = next(a);
       if (a == start_) break;
     }
     std::reverse(work.begin(), work.end());  // process in CCW order from the start
     while (!work.empty()) {
       const auto [a, b] = work.back();
       work.pop_back();
-      if (next_[a] != b) continue;
+      if (next(a) != b) continue;
       const u32 c = nearest_candidate(a, b);
       if (c == kNone) continue;
       if (try_refine(a, b, c)) {
@@ -448,9 +479,9 @@ class Builder {
     Membrane m;
     for (u32 a = start_;;) {
       const u32 gv = rep_members_[rep_first_[a]];
-      const u32 g = owner_[gv];
+      const u32 g = owner(gv);
       m.vertices.push_back({g, gv - off_[g]});
-      a = next_[a];
+      a = next(a);
       if (a == start_) break;
     }
     return m;
