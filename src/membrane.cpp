@@ -220,7 +220,8 @@ class Builder {
     // grains by bounding box, for the "vertex strictly inside another grain" test
     const u32 ng = static_cast<u32>(off_.size() - 1);
     gstamp_.assign(ng, 0);
-    const double hg = std::max(std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    double hg = std::max(std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    if (!(hg > 0.0)) hg = 1.0;  // all vertices at one point (refused later as collinear)
     ggrid_ = {xmin, ymin, hg, std::max(1, static_cast<int>(std::floor(w / hg)) + 1),
               std::max(1, static_cast<int>(std::floor(hgt / hg)) + 1)};
     auto for_grain_cells = [&](u32 g, auto&& f) {

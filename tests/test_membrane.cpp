@@ -351,4 +351,11 @@ TEST(Membrane, RejectsBadInput) {
   EXPECT_THROW(build_membrane(s.v, s.off, {M_PI}), std::invalid_argument);
   const std::vector<std::uint32_t> bad{0, 2};
   EXPECT_THROW(build_membrane(s.v, bad, {}), std::invalid_argument);
+  // Degenerate extents: every vertex at one point, or all on one vertical line (zero
+  // width: the grids must still be well defined; the sanitizer build checks that).
+  const std::vector<Vec2> point(3, Vec2{1.0, 1.0});
+  const std::vector<std::uint32_t> one{0, 3};
+  EXPECT_THROW(build_membrane(point, one, {}), std::invalid_argument);
+  const std::vector<Vec2> line{{2.0, 0.0}, {2.0, 1.0}, {2.0, 3.0}};
+  EXPECT_THROW(build_membrane(line, one, {}), std::invalid_argument);
 }
