@@ -1,29 +1,69 @@
 #include "polydem/pair_list.hpp"
 
 #include <algorithm>
-#include <numeric>
+#include <limits>
 
 namespace polydem {
+namespace {
+
+/// Resizes v to n, reallocating with 1/32 headroom when n exceeds the capacity: the
+/// candidate count of a packing drifts by a few pairs between rebuilds, so most rebuilds
+/// then need no new array (whose copy beside the old one would be a transient of the
+/// rebuild), at ~3 % of held memory.
+template <class T>
+void resize_with_headroom(std::vector<T>& v, std::size_t n) {
+  if (n > v.capacity()) v.reserve(n + n / 32);
+  v.resize(n);
+}
+
+}  // namespace
 
 void PairList::replace(std::vector<std::uint64_t> new_keys) {
-  std::vector<ContactHistory> new_history(new_keys.size());
-  std::vector<std::uint8_t> new_active(new_keys.size(), 0);
-  // Two-pointer merge of two sorted key lists.
-  std::size_t a = 0;
-  for (std::size_t b = 0; b < new_keys.size() && a < key.size(); ++b) {
-    while (a < key.size() && key[a] < new_keys[b]) ++a;
-    if (a < key.size() && key[a] == new_keys[b]) {
-      new_history[b] = history[a];
-      new_active[b] = active[a];
-    }
+  constexpr std::uint32_t kNew = std::numeric_limits<std::uint32_t>::max();
+  const std::size_t n_old = key.size(), n = new_keys.size();
+  // src[b]: the old slot of new key b (two-pointer merge of two sorted key lists), or
+  // kNew for a new candidate, which starts with zero history.
+  std::vector<std::uint32_t> src(n, kNew);
+  for (std::size_t a = 0, b = 0; b < n && a < n_old; ++b) {
+    while (a < n_old && key[a] < new_keys[b]) ++a;
+    if (a < n_old && key[a] == new_keys[b]) src[b] = static_cast<std::uint32_t>(a);
   }
-  new_keys.shrink_to_fit();  // built by push_back: up to 2x spare capacity otherwise
-  key = std::move(new_keys);
-  history = std::move(new_history);
-  active = std::move(new_active);
-  force.assign(key.size(), Vec2{});
-  point.assign(key.size(), Vec2{});
-  normal.assign(key.size(), Vec2{});
+  // The history moves within its own arrays: a second history array beside the old one
+  // was the peak of a Verlet rebuild (docs/performance.md, "Memory"). Over the matched
+  // keys src is strictly increasing. Entries with src[b] >= b are moved first, left to
+  // right, then those with src[b] < b, right to left. No entry reads a slot c = src[b]
+  // that was already rewritten:
+  // - first pass: c was rewritten before b only if c < b, but c = src[b] >= b;
+  // - second pass, c rewritten earlier in it: needs c > b, but c = src[b] < b;
+  // - second pass, c rewritten by the first pass: then src[c] >= c, but c < b and src
+  //   increasing give src[c] < src[b] = c.
+  // Unmatched slots are zeroed last.
+  const std::size_t n_max = std::max(n, n_old);
+  resize_with_headroom(history, n_max);
+  resize_with_headroom(active, n_max);
+  for (std::size_t b = 0; b < n; ++b)
+    if (src[b] != kNew && src[b] >= b) {
+      history[b] = history[src[b]];
+      active[b] = active[src[b]];
+    }
+  for (std::size_t b = n; b-- > 0;)
+    if (src[b] != kNew && src[b] < b) {
+      history[b] = history[src[b]];
+      active[b] = active[src[b]];
+    }
+  for (std::size_t b = 0; b < n; ++b)
+    if (src[b] == kNew) {
+      history[b] = ContactHistory{};
+      active[b] = 0;
+    }
+  history.resize(n);
+  active.resize(n);
+  resize_with_headroom(key, n);
+  std::copy(new_keys.begin(), new_keys.end(), key.begin());
+  for (std::vector<Vec2>* v : {&force, &point, &normal}) {
+    resize_with_headroom(*v, n);
+    std::fill(v->begin(), v->end(), Vec2{});
+  }
 }
 
 std::size_t PairList::active_count() const {
