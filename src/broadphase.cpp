@@ -47,9 +47,13 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bo
 
   // Grid cell = the largest box extent among "ordinary" grains (radius <= 4 x median);
   // larger grains go to a separate list checked against everyone.
-  std::vector<double> r(g.radius.begin(), g.radius.end());
-  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-  const double r_big = 4.0 * r[r.size() / 2];
+  // (Scratch arrays are scoped to free them before the next ones: a rebuild's scratch
+  // is the peak of a large run's memory, docs/performance.md "Memory".)
+  const double r_big = [&] {
+    std::vector<double> r(g.radius.begin(), g.radius.end());
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    return 4.0 * r[r.size() / 2];
+  }();
   double cell = 0.0;
   double gx0 = std::numeric_limits<double>::max(), gy0 = gx0;
   double gx1 = std::numeric_limits<double>::lowest(), gy1 = gx1;
@@ -89,8 +93,10 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bo
     }
     for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
     std::vector<std::uint32_t> items(small.size());
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::uint32_t i : small) items[fill[cell_of[i]]++] = i;
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::uint32_t i : small) items[fill[cell_of[i]]++] = i;
+    }
 
     // The pairs (i, j > i) of the grains small[a, b), in key order: small is ascending,
     // so sorting each grain's few pairs orders the whole run.

@@ -107,25 +107,24 @@ class Builder {
   std::span<const u32> off_;
   double theta_;
   // The builder indexes every vertex of the sample, and its first build is the peak of a
-  // run's memory (docs/performance.md, "Memory"), so per vertex it keeps two 4-byte
-  // indices and its cell entry only: a unique position is read through its
-  // representative (`pos`), a vertex's grain is found in the offsets (`owner`), the
-  // membrane's links (proportional to the boundary) are maps, and the query stamps are
-  // per cell.
-  std::vector<u32> rep_first_, rep_members_;  // CSR: unique position -> global vertices (ascending)
+  // run's memory (docs/performance.md, "Memory"), so per vertex it keeps its place in
+  // the sorted order and a cell entry only (4 bytes each): a unique position is named by
+  // the sorted index of its first vertex (`head`) and read through it (`pos`), a
+  // vertex's grain is found in the offsets (`owner`), the membrane's links and edge
+  // lists (proportional to the boundary) are maps, and the query stamps are per cell.
+  std::vector<u32> order_;  // global vertex indices sorted by (x, y, index)
+  u32 m_ = 0;               // number of unique positions
   Grid grid_;
   double diag_ = 0.0;  // diagonal of the bounding box of all vertices
   std::vector<u32> cell_start_, cell_pts_;    // CSR: cell -> unique positions (ascending)
-  Grid ggrid_;  // for the grains: about one grain per cell
+  Grid ggrid_;  // for the grains: cells of about 4 grains' area
   std::vector<u32> gcell_start_, gcell_grains_;  // CSR: ggrid_ cell -> grains whose bounding box meets it
-  std::vector<u32> gstamp_;                      // per grain, for crosses_grain
-  u32 gstamp_id_ = 0;
   // cell -> membrane edges (start, end) meeting it: a list per cell, newest first,
   // threaded through edge_nodes_ (lazy; stale entries are skipped by the readers)
   struct EdgeNode {
     u32 a, b, next;
   };
-  std::vector<u32> edge_head_;
+  std::unordered_map<std::size_t, u32> edge_head_;  // cells that membrane edges meet only
   std::vector<EdgeNode> edge_nodes_;
   // The membrane as a doubly linked list of unique positions; a position is on the
   // membrane iff it has a successor (positions are only ever inserted).
@@ -145,19 +144,23 @@ class Builder {
   }
 
   /// Position of unique position u: that of its representative (lowest global index).
-  Vec2 pos(u32 u) const { return wv_[rep_members_[rep_first_[u]]]; }
+  Vec2 pos(u32 u) const { return wv_[order_[u]]; }
+  /// Sorted index s names a unique position (is the first vertex at its position).
+  bool head(std::size_t s) const { return s == 0 || !(wv_[order_[s]] == wv_[order_[s - 1]]); }
   /// Grain owning global vertex gv.
   u32 owner(u32 gv) const {
     return static_cast<u32>(std::upper_bound(off_.begin(), off_.end(), gv) - off_.begin() - 1);
   }
 
   // Vertices at identical positions (touching grains) are merged; the representative
-  // is the lowest global index, so the output is independent of sort stability.
+  // is the lowest global index, so the output is independent of sort stability. Unique
+  // positions are named by the sorted index of their representative, which orders them
+  // as their rank among the unique positions would (ties "by lowest index" below).
   void dedupe() {
     const std::size_t n = wv_.size();
     // Sorted by (x, y, index), the vertices of one position are consecutive and
-    // ascending, so the sorted index list is the member list of the CSR.
-    std::vector<u32>& order = rep_members_;
+    // ascending, the representative first.
+    std::vector<u32>& order = order_;
     order.resize(n);
     std::iota(order.begin(), order.end(), u32{0});
     std::sort(order.begin(), order.end(), [this](u32 p, u32 q) {
@@ -166,14 +169,8 @@ class Builder {
       if (a.y != b.y) return a.y < b.y;
       return p < q;
     });
-    auto starts = [&](std::size_t i) { return i == 0 || !(wv_[order[i]] == wv_[order[i - 1]]); };
-    std::size_t m = 0;
-    for (std::size_t i = 0; i < n; ++i) m += starts(i);
-    rep_first_.clear();
-    rep_first_.reserve(m + 1);
-    for (std::size_t i = 0; i < n; ++i)
-      if (starts(i)) rep_first_.push_back(static_cast<u32>(i));
-    rep_first_.push_back(static_cast<u32>(n));
+    m_ = 0;
+    for (std::size_t i = 0; i < n; ++i) m_ += head(i);
   }
 
   u32 next(u32 a) const {
@@ -188,9 +185,9 @@ class Builder {
   }
 
   void build_grid() {
-    const u32 m = static_cast<u32>(rep_first_.size() - 1);
+    const u32 nv = static_cast<u32>(order_.size());
     double xmin = pos(0).x, xmax = xmin, ymin = pos(0).y, ymax = ymin;
-    for (u32 u = 0; u < m; ++u) {
+    for (u32 u = 0; u < nv; ++u) {
       const Vec2 p = pos(u);
       xmin = std::min(xmin, p.x); xmax = std::max(xmax, p.x);
       ymin = std::min(ymin, p.y); ymax = std::max(ymax, p.y);
@@ -198,8 +195,8 @@ class Builder {
     const double w = xmax - xmin, hgt = ymax - ymin;
     const double ext = std::max(w, hgt);
     diag_ = std::hypot(w, hgt);
-    const double n = static_cast<double>(m);
-    double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 1.5;
+    const double n = static_cast<double>(m_);
+    double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 2.0;
     if (!(h > 0.0)) h = 1.0;
     h = std::max(h, ext / 4096.0);
     grid_.h = h;
@@ -209,18 +206,18 @@ class Builder {
     grid_.ny = std::max(1, static_cast<int>(std::floor(hgt / h)) + 1);
     const std::size_t cells = static_cast<std::size_t>(grid_.nx) * grid_.ny;
     build_csr(cells, cell_start_, cell_pts_, [&](auto&& add) {
-      for (u32 u = 0; u < m; ++u) {
+      for (u32 u = 0; u < nv; ++u) {
+        if (!head(u)) continue;
         const Vec2 p = pos(u);
         add(grid_.id(grid_.cx(p.x), grid_.cy(p.y)), u);
       }
     });
-    edge_head_.assign(cells, kNone);
+    edge_head_.clear();
     edge_nodes_.clear();
     cell_stamp_.assign(cells, 0);
     // grains by bounding box, for the "vertex strictly inside another grain" test
     const u32 ng = static_cast<u32>(off_.size() - 1);
-    gstamp_.assign(ng, 0);
-    double hg = std::max(std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    double hg = std::max(2.0 * std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
     if (!(hg > 0.0)) hg = 1.0;  // all vertices at one point (refused later as collinear)
     ggrid_ = {xmin, ymin, hg, std::max(1, static_cast<int>(std::floor(w / hg)) + 1),
               std::max(1, static_cast<int>(std::floor(hgt / hg)) + 1)};
@@ -257,12 +254,10 @@ class Builder {
     const Vec2 pp = pos(p), pq = pos(q);
     const Vec2 seg[2] = {pp, pq};
     bool hit = false;
-    ++gstamp_id_;
+    // A grain in several of the cells is tested again in each (same verdict).
     ggrid_.cover(seg, 2, [&](std::size_t c) {
       for (u32 i = gcell_start_[c]; i < gcell_start_[c + 1] && !hit; ++i) {
         const u32 g = gcell_grains_[i];
-        if (gstamp_[g] == gstamp_id_) continue;
-        gstamp_[g] = gstamp_id_;
         for (u32 k = off_[g]; k < off_[g + 1] && !hit; ++k) {
           const Vec2 q1 = wv_[k], q2 = wv_[(k + 1 == off_[g + 1]) ? off_[g] : k + 1];
           hit = sign(orient(pp, pq, q1)) * sign(orient(pp, pq, q2)) < 0 &&
@@ -293,14 +288,18 @@ class Builder {
   // Andrew's monotone chain on the unique positions (already sorted by x, then y);
   // collinear points are dropped here and re-inserted by the refinement (height 0).
   void hull() {
-    const u32 m = static_cast<u32>(rep_first_.size() - 1);
+    const u32 nv = static_cast<u32>(order_.size());
+    u32 last = 0;  // the last unique position
     std::vector<u32> h;  // grows to the hull's size (no 2m reserve: the hull of a packing is short)
-    for (u32 i = 0; i < m; ++i) {
+    for (u32 i = 0; i < nv; ++i) {
+      if (!head(i)) continue;
+      last = i;
       while (h.size() >= 2 && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
       h.push_back(i);
     }
     const std::size_t lower = h.size() + 1;
-    for (u32 i = m - 1; i-- > 0;) {
+    for (u32 i = last; i-- > 0;) {
+      if (!head(i)) continue;
       while (h.size() >= lower && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
       h.push_back(i);
     }
@@ -317,8 +316,9 @@ class Builder {
   void add_edge(u32 a, u32 b) {
     const Vec2 seg[2] = {pos(a), pos(b)};
     grid_.cover(seg, 2, [&](std::size_t c) {
-      edge_nodes_.push_back({a, b, edge_head_[c]});
-      edge_head_[c] = static_cast<u32>(edge_nodes_.size() - 1);
+      const auto it = edge_head_.try_emplace(c, kNone).first;
+      edge_nodes_.push_back({a, b, it->second});
+      it->second = static_cast<u32>(edge_nodes_.size() - 1);
     });
   }
 
@@ -331,7 +331,8 @@ class Builder {
       if (blocked) return;
       // The verdict is order-independent (blocked by any edge), so the list order of a
       // cell does not matter.
-      for (u32 e = edge_head_[c]; e != kNone; e = edge_nodes_[e].next) {
+      const auto it = edge_head_.find(c);
+      for (u32 e = it == edge_head_.end() ? kNone : it->second; e != kNone; e = edge_nodes_[e].next) {
         const u32 u = edge_nodes_[e].a, v = edge_nodes_[e].b;
         // An edge in several cells is tested again in each (same verdict).
         if (next(u) != v) continue;  // stale entry
@@ -353,8 +354,8 @@ class Builder {
   // True when some grain with a vertex at position `at` has interior overlapping the
   // cone (d1 -> d2, CCW) of the triangle that the refinement would cut away.
   bool grain_cone_hit(u32 at, Vec2 d1, Vec2 d2) const {
-    for (u32 k = rep_first_[at]; k < rep_first_[at + 1]; ++k) {
-      const u32 gv = rep_members_[k];
+    for (u32 k = at; k < order_.size() && (k == at || !head(k)); ++k) {
+      const u32 gv = order_[k];
       const u32 g = owner(gv);
       const u32 b = off_[g], e = off_[g + 1];
       const u32 nx = (gv + 1 == e) ? b : gv + 1;
@@ -479,7 +480,7 @@ class Builder {
   Membrane output() const {
     Membrane m;
     for (u32 a = start_;;) {
-      const u32 gv = rep_members_[rep_first_[a]];
+      const u32 gv = order_[a];
       const u32 g = owner(gv);
       m.vertices.push_back({g, gv - off_[g]});
       a = next(a);
