@@ -168,7 +168,7 @@ std::string serialize_world(const World& w) {
   o.put_vector(g.ang);
 
   const PairList& p = w.pairs;
-  o.put_vector(p.key);
+  o.put_vector(p.keys());
   std::vector<double> hist(3 * p.history.size());
   for (std::size_t k = 0; k < p.history.size(); ++k) {
     hist[3 * k] = p.history[k].dx_t;
@@ -289,27 +289,25 @@ World deserialize_world(std::string_view bytes, const std::string& file) {
   g.force.assign(n, Vec2{});
   g.torque.assign(n, 0.0);
 
-  PairList p;
-  p.key = r.get_vector<std::uint64_t>("pairs.key");
+  auto keys = r.get_vector<std::uint64_t>("pairs.key");
   const auto hist = r.get_vector<double>("pairs.history");
-  p.active = r.get_vector<std::uint8_t>("pairs.active");
-  if (hist.size() != 3 * p.key.size() || p.active.size() != p.key.size())
-    bad("pairs", "inconsistent array sizes: " + std::to_string(p.key.size()) + " keys, " + std::to_string(hist.size()) +
-                     " history values, " + std::to_string(p.active.size()) + " active flags");
-  p.history.resize(p.key.size());
-  for (std::size_t k = 0; k < p.key.size(); ++k) {
-    const std::uint64_t key = p.key[k];
-    if (k > 0 && !(p.key[k - 1] < key)) bad("pairs.key", "keys not strictly ascending");
+  auto active = r.get_vector<std::uint8_t>("pairs.active");
+  if (hist.size() != 3 * keys.size() || active.size() != keys.size())
+    bad("pairs", "inconsistent array sizes: " + std::to_string(keys.size()) + " keys, " + std::to_string(hist.size()) +
+                     " history values, " + std::to_string(active.size()) + " active flags");
+  std::vector<ContactHistory> history(keys.size());
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    const std::uint64_t key = keys[k];
+    if (k > 0 && !(keys[k - 1] < key)) bad("pairs.key", "keys not strictly ascending");
     if (!(PairList::first(key) < PairList::second(key)) || PairList::second(key) >= n)
       bad("pairs.key", "key " + std::to_string(key) + " does not name two grains i < j < n");
-    if (p.active[k] > PairList::kSliding) bad("pairs.active", "flag other than 0, 1 or 2");
+    if (active[k] > PairList::kSliding) bad("pairs.active", "flag other than 0, 1 or 2");
     for (int c = 0; c < 3; ++c)
       if (!std::isfinite(hist[3 * k + c])) bad("pairs.history", "non-finite contact history");
-    p.history[k] = ContactHistory{hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]};
+    history[k] = ContactHistory{hist[3 * k], hist[3 * k + 1], hist[3 * k + 2]};
   }
-  p.force.assign(p.key.size(), Vec2{});
-  p.point.assign(p.key.size(), Vec2{});
-  p.normal.assign(p.key.size(), Vec2{});
+  PairList p;
+  p.restore(std::move(keys), std::move(history), std::move(active));
 
   const double skin = r.get<double>("broadphase.skin");
   const auto rebuilds = r.get<std::uint64_t>("broadphase.rebuild_count");

@@ -14,15 +14,17 @@ typedef double D2 __attribute__((vector_size(16)));
 
 void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t n = g.size();
-  if (n == grains_ && keys_ == pairs.key && motion_ == g.motion) return;
+  if (n == grains_ && pairs.revision() == revision_ && pairs.size() == pair_count_ && motion_ == g.motion) return;
   grains_ = n;
-  keys_ = pairs.key;
+  revision_ = pairs.revision();
+  pair_count_ = pairs.size();
   motion_ = g.motion;
+  const std::vector<std::uint64_t>& keys = pairs.keys();
   const std::size_t np = pairs.size();
 
   // Gather lists: per grain, its pairs in ascending index (counting sort in key order).
   incident_start.assign(n + 1, 0);
-  for (std::uint64_t k : keys_) {
+  for (std::uint64_t k : keys) {
     ++incident_start[PairList::first(k) + 1];
     ++incident_start[PairList::second(k) + 1];
   }
@@ -31,8 +33,8 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   {
     std::vector<std::uint32_t> fill(incident_start.begin(), incident_start.end() - 1);
     for (std::size_t p = 0; p < np; ++p) {
-      incident[fill[PairList::first(keys_[p])]++] = static_cast<std::uint32_t>(p);
-      incident[fill[PairList::second(keys_[p])]++] = static_cast<std::uint32_t>(p) | kSecond;
+      incident[fill[PairList::first(keys[p])]++] = static_cast<std::uint32_t>(p);
+      incident[fill[PairList::second(keys[p])]++] = static_cast<std::uint32_t>(p) | kSecond;
     }
   }
 
@@ -44,8 +46,8 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   std::vector<std::uint8_t> colour(np);
   std::uint32_t count[kMaxColours + 1] = {};
   for (std::size_t p = 0; p < np; ++p) {
-    const std::uint32_t i = PairList::first(keys_[p]);
-    const std::uint32_t j = PairList::second(keys_[p]);
+    const std::uint32_t i = PairList::first(keys[p]);
+    const std::uint32_t j = PairList::second(keys[p]);
     const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
     const std::uint64_t taken = (fi ? used[i] : 0) | (fj ? used[j] : 0);
     unsigned c = static_cast<unsigned>(std::countr_one(taken));
@@ -126,8 +128,8 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
     for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
       const std::uint32_t p = sc.order[s];
       if (!pairs.active[p]) continue;
-      const std::uint32_t i = PairList::first(pairs.key[p]);
-      const std::uint32_t j = PairList::second(pairs.key[p]);
+      const std::uint32_t i = PairList::first(pairs.key(p));
+      const std::uint32_t j = PairList::second(pairs.key(p));
       ContactSchedule::GrainState& a = gs[i];
       ContactSchedule::GrainState& c = gs[j];
       const double inv_sum = a.im + c.im;

@@ -24,8 +24,8 @@ Measures measure(const World& w, const MembraneLoad& load, const StrainGauge& ga
   double contact_force_sum = 0.0;
   for (std::size_t p = 0; p < w.pairs.size(); ++p) {
     if (!w.pairs.active[p]) continue;
-    const std::uint32_t i = PairList::first(w.pairs.key[p]);
-    const std::uint32_t j = PairList::second(w.pairs.key[p]);
+    const std::uint32_t i = PairList::first(w.pairs.key(p));
+    const std::uint32_t j = PairList::second(w.pairs.key(p));
     branches.push_back(g.position(i) - g.position(j));
     forces.push_back(w.pairs.force[p]);
     contact_force_sum += norm(w.pairs.force[p]);

@@ -53,7 +53,7 @@ std::vector<std::uint32_t> isolated_grains(const World& w, double distance) {
   // Fast path: a candidate pair (within the skin at the last list build) usually shows
   // that a grain has a neighbour within `distance`; only the others are searched.
   std::vector<std::uint8_t> near(g.size(), 0);
-  for (std::uint64_t k : w.pairs.key) {
+  for (std::uint64_t k : w.pairs.keys()) {
     const std::uint32_t i = PairList::first(k), j = PairList::second(k);
     if (near[i] && near[j]) continue;
     if (norm2(g.position(i) - g.position(j)) <= d2) near[i] = near[j] = 1;
@@ -115,7 +115,7 @@ bool MembraneLoad::encloses(const World& w) const {
   for (const MembraneVertex& v : membrane_.vertices) near[v.grain] = 1;
   for (std::size_t p = 0; p < w.pairs.size(); ++p) {
     if (!w.pairs.active[p]) continue;
-    const std::uint32_t i = PairList::first(w.pairs.key[p]), j = PairList::second(w.pairs.key[p]);
+    const std::uint32_t i = PairList::first(w.pairs.key(p)), j = PairList::second(w.pairs.key(p));
     if (near[i] == 1 || near[j] == 1) near[i] = near[j] = near[i] | near[j] | 2;
   }
   const double tol = settings_.escape_tol * mean_radius(g);

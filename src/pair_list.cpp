@@ -1,7 +1,9 @@
 #include "polydem/pair_list.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
+#include <stdexcept>
 
 namespace polydem {
 namespace {
@@ -16,17 +18,26 @@ void resize_with_headroom(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
+/// Revisions are unique in the process, not only per list: a schedule handed a
+/// different list can then never mistake it for the one it was built for. Their values
+/// never reach a result (they only decide whether an order is recomputed, and the order
+/// is a function of the keys), so the counter's order across threads does not matter.
+std::uint64_t next_revision() {
+  static std::atomic<std::uint64_t> counter{0};
+  return counter.fetch_add(1, std::memory_order_relaxed) + 1;
+}
+
 }  // namespace
 
 void PairList::replace(std::vector<std::uint64_t> new_keys) {
   constexpr std::uint32_t kNew = std::numeric_limits<std::uint32_t>::max();
-  const std::size_t n_old = key.size(), n = new_keys.size();
+  const std::size_t n_old = key_.size(), n = new_keys.size();
   // src[b]: the old slot of new key b (two-pointer merge of two sorted key lists), or
   // kNew for a new candidate, which starts with zero history.
   std::vector<std::uint32_t> src(n, kNew);
   for (std::size_t a = 0, b = 0; b < n && a < n_old; ++b) {
-    while (a < n_old && key[a] < new_keys[b]) ++a;
-    if (a < n_old && key[a] == new_keys[b]) src[b] = static_cast<std::uint32_t>(a);
+    while (a < n_old && key_[a] < new_keys[b]) ++a;
+    if (a < n_old && key_[a] == new_keys[b]) src[b] = static_cast<std::uint32_t>(a);
   }
   // The history moves within its own arrays: a second history array beside the old one
   // was the peak of a Verlet rebuild (docs/performance.md, "Memory"). Over the matched
@@ -58,12 +69,24 @@ void PairList::replace(std::vector<std::uint64_t> new_keys) {
     }
   history.resize(n);
   active.resize(n);
-  resize_with_headroom(key, n);
-  std::copy(new_keys.begin(), new_keys.end(), key.begin());
+  resize_with_headroom(key_, n);
+  std::copy(new_keys.begin(), new_keys.end(), key_.begin());
+  revision_ = next_revision();
   for (std::vector<Vec2>* v : {&force, &point, &normal}) {
     resize_with_headroom(*v, n);
     std::fill(v->begin(), v->end(), Vec2{});
   }
+}
+
+void PairList::restore(std::vector<std::uint64_t> keys, std::vector<ContactHistory> hist,
+                       std::vector<std::uint8_t> act) {
+  if (hist.size() != keys.size() || act.size() != keys.size())
+    throw std::invalid_argument("PairList::restore: one history and one active flag per key");
+  key_ = std::move(keys);
+  history = std::move(hist);
+  active = std::move(act);
+  revision_ = next_revision();
+  for (std::vector<Vec2>* v : {&force, &point, &normal}) v->assign(key_.size(), Vec2{});
 }
 
 std::size_t PairList::active_count() const {

@@ -14,7 +14,7 @@ std::uint64_t state_hash(const World& w) {
   // Only live contacts: a candidate pair that is not touching carries no state.
   for (std::size_t p = 0; p < w.pairs.size(); ++p)
     if (w.pairs.active[p]) {
-      f.add(w.pairs.key[p]);
+      f.add(w.pairs.key(p));
       f.add(w.pairs.history[p].dx_t);
     }
   f.add(w.time);

@@ -169,8 +169,8 @@ void World::contacts_stage() {
     BlockSums s;
     const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
     for (std::size_t p = static_cast<std::size_t>(b) * kBlock; p < end; ++p) {
-      const std::uint32_t i = PairList::first(pairs.key[p]);
-      const std::uint32_t j = PairList::second(pairs.key[p]);
+      const std::uint32_t i = PairList::first(pairs.key(p));
+      const std::uint32_t j = PairList::second(pairs.key(p));
       Overlap ov;
       if (!intersect_convex(grains.world(i), grains.world(j), ov)) {
         // Separation ends the contact: its history dies with it (model.md §2).
@@ -222,8 +222,8 @@ void World::contacts_stage() {
   energies.dissipated_friction += total.fric;
   for (std::uint32_t p : bad_overlap_) {
     if (p == std::uint32_t(-1)) continue;
-    const std::uint32_t i = PairList::first(pairs.key[p]);
-    const std::uint32_t j = PairList::second(pairs.key[p]);
+    const std::uint32_t i = PairList::first(pairs.key(p));
+    const std::uint32_t j = PairList::second(pairs.key(p));
     throw SimulationError("runaway overlap: depth exceeds " + std::to_string(frac) +
                               " of the smaller grain radius (time step too large or load too high?)",
                           {i, j}, time + dt, step_count + 1);
@@ -239,8 +239,8 @@ void World::accumulate_stage() {
   if (!parallel()) {
     for (std::size_t p = 0; p < np; ++p) {
       if (!pairs.active[p]) continue;
-      const std::uint32_t i = PairList::first(pairs.key[p]);
-      const std::uint32_t j = PairList::second(pairs.key[p]);
+      const std::uint32_t i = PairList::first(pairs.key(p));
+      const std::uint32_t j = PairList::second(pairs.key(p));
       const Vec2 f = pairs.force[p];
       const Vec2 c = pairs.point[p];
       grains.force[i] += f;
@@ -354,8 +354,8 @@ std::vector<ContactRecord> World::contact_snapshot() const {
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     if (!pairs.active[p]) continue;
     ContactRecord r;
-    r.i = PairList::first(pairs.key[p]);
-    r.j = PairList::second(pairs.key[p]);
+    r.i = PairList::first(pairs.key(p));
+    r.j = PairList::second(pairs.key(p));
     if (!intersect_convex(grains.world(r.i), grains.world(r.j), r.overlap)) continue;
     ContactHistory h = pairs.history[p];  // a copy: the world's history stays as it is
     ContactInput in{&r.overlap, Vec2{}, dt};

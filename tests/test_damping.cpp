@@ -1,6 +1,7 @@
 // The damping stage (damping.hpp): Eq. (5) integrated by backward Euler per contact.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -148,7 +149,7 @@ TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
       if (s > sc.colour_start[c]) {
         EXPECT_LT(sc.order[s - 1], p) << "key order within a colour";
       }
-      for (std::uint32_t k : {PairList::first(w.pairs.key[p]), PairList::second(w.pairs.key[p])})
+      for (std::uint32_t k : {PairList::first(w.pairs.key(p)), PairList::second(w.pairs.key(p))})
         if (w.grains.motion[k] == Motion::Free) {
           EXPECT_EQ(owner[k]++, 0) << "colour " << c << " grain " << k;
         }
@@ -162,7 +163,7 @@ TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
     for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
       const std::uint32_t e = sc.incident[q];
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
-      const std::uint64_t key = w.pairs.key[p];
+      const std::uint64_t key = w.pairs.key(p);
       EXPECT_EQ((e & ContactSchedule::kSecond) ? PairList::second(key) : PairList::first(key), i);
       if (q > sc.incident_start[i]) {
         EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
@@ -170,6 +171,75 @@ TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
       ++total;
     }
   EXPECT_EQ(total, 2 * w.pairs.size());
+}
+
+namespace {
+
+void expect_same_orders(const ContactSchedule& a, const ContactSchedule& b, const char* what) {
+  EXPECT_EQ(a.order, b.order) << what;
+  EXPECT_EQ(a.colour_start, b.colour_start) << what;
+  EXPECT_EQ(a.block_start, b.block_start) << what;
+  EXPECT_EQ(a.incident, b.incident) << what;
+  EXPECT_EQ(a.incident_start, b.incident_start) << what;
+}
+
+}  // namespace
+
+// The schedule keeps no copy of the keys; it recognises them by the list's revision.
+// Every way a key list can change must still rebuild it: a rebuild (replace), a loaded
+// checkpoint (restore), a different list of the same size made separately (its revision
+// must differ although both lists were changed once), a change of motion. A schedule
+// that missed one would keep the orders of the old keys, which this compares against a
+// fresh schedule of the new ones.
+TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
+  World w = dense_world();
+  const std::vector<std::uint64_t> keys = w.pairs.keys();
+  ASSERT_GT(keys.size(), 10u);
+  // Same size, other keys: drop the first pair, add one that is not a candidate.
+  std::vector<std::uint64_t> other(keys.begin() + 1, keys.end());
+  const std::uint32_t n = static_cast<std::uint32_t>(w.grains.size());
+  for (std::uint32_t j = n - 1;; --j)
+    if (!std::binary_search(keys.begin(), keys.end(), pair_key(0, j))) {
+      other.push_back(pair_key(0, j));
+      break;
+    }
+  std::sort(other.begin(), other.end());
+  ASSERT_EQ(other.size(), keys.size());
+
+  PairList a, b;
+  a.replace(keys);
+  b.replace(other);
+  EXPECT_NE(a.revision(), b.revision());
+  ContactSchedule sc, fresh_a, fresh_b;
+  fresh_a.update(a, w.grains);
+  fresh_b.update(b, w.grains);
+  ASSERT_NE(fresh_a.incident, fresh_b.incident);  // else a stale schedule would pass
+  sc.update(a, w.grains);
+  sc.update(b, w.grains);
+  expect_same_orders(sc, fresh_b, "separately made list of the same size");
+
+  PairList c = b;  // a copy names the same keys: nothing to rebuild, nothing stale
+  EXPECT_EQ(c.revision(), b.revision());
+  sc.update(c, w.grains);
+  expect_same_orders(sc, fresh_b, "copy");
+
+  c.restore(keys, std::vector<ContactHistory>(keys.size()), std::vector<std::uint8_t>(keys.size(), 0));
+  sc.update(c, w.grains);
+  expect_same_orders(sc, fresh_a, "restored list");
+
+  c.replace(other);
+  sc.update(c, w.grains);
+  expect_same_orders(sc, fresh_b, "replaced list");
+
+  // A grain that stops being free frees its pairs' colours.
+  Grains g = w.grains;
+  const std::uint32_t busy = PairList::first(other[other.size() / 2]);
+  g.motion[busy] = Motion::Fixed;
+  ContactSchedule fresh_g;
+  fresh_g.update(c, g);
+  ASSERT_NE(fresh_g.order, fresh_b.order);
+  sc.update(c, g);
+  expect_same_orders(sc, fresh_g, "motion changed");
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {

@@ -81,7 +81,7 @@ TEST(Experiments, IsotropicEquilibriumInternalStressEqualsApplied) {
   std::vector<Vec2> br, fc;
   for (std::size_t k = 0; k < s->world.pairs.size(); ++k) {
     if (!s->world.pairs.active[k]) continue;
-    br.push_back(g.position(PairList::first(s->world.pairs.key[k])) - g.position(PairList::second(s->world.pairs.key[k])));
+    br.push_back(g.position(PairList::first(s->world.pairs.key(k))) - g.position(PairList::second(s->world.pairs.key(k))));
     fc.push_back(s->world.pairs.force[k]);
   }
   const Stress2 contacts_only = love_weber_stress(br, fc, m.area);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <map>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "polydem/pair_list.hpp"
@@ -25,10 +26,10 @@ std::vector<std::uint64_t> random_keys(std::mt19937_64& rng, std::size_t n, std:
 
 void check_replace(const PairList& before, const std::vector<std::uint64_t>& new_keys) {
   std::map<std::uint64_t, std::size_t> old_slot;
-  for (std::size_t a = 0; a < before.size(); ++a) old_slot[before.key[a]] = a;
+  for (std::size_t a = 0; a < before.size(); ++a) old_slot[before.key(a)] = a;
   PairList p = before;
   p.replace(new_keys);
-  ASSERT_EQ(p.key, new_keys);
+  ASSERT_EQ(p.keys(), new_keys);
   ASSERT_EQ(p.history.size(), new_keys.size());
   ASSERT_EQ(p.active.size(), new_keys.size());
   ASSERT_EQ(p.force.size(), new_keys.size());
@@ -66,7 +67,7 @@ TEST(PairList, ReplaceCarriesHistoryByKeyInPlace) {
     check_replace(before, random_keys(rng, rng() % 200, range));  // any mix
     // A Verlet rebuild: most keys kept, a few dropped and a few added.
     std::vector<std::uint64_t> drift;
-    for (std::uint64_t k : before.key)
+    for (std::uint64_t k : before.keys())
       if (rng() % 10 != 0) drift.push_back(k);
     for (std::uint64_t k : random_keys(rng, 1 + rng() % 20, range)) drift.push_back(k);
     std::sort(drift.begin(), drift.end());
@@ -75,9 +76,39 @@ TEST(PairList, ReplaceCarriesHistoryByKeyInPlace) {
   }
   std::mt19937_64 r2(7);
   const PairList some = filled(r2, random_keys(r2, 50, 100));
-  check_replace(some, some.key);  // unchanged
+  check_replace(some, some.keys());  // unchanged
   check_replace(some, {});        // all dropped
-  check_replace(PairList{}, some.key);  // all new
+  check_replace(PairList{}, some.keys());  // all new
+}
+
+// A revision names a key list: a copy keeps it, every change draws a new one that no
+// other list has (ContactSchedule relies on this instead of a copy of the keys).
+TEST(PairList, EveryChangeOfTheKeysGivesANewRevision) {
+  std::mt19937_64 rng(11);
+  const std::vector<std::uint64_t> keys = random_keys(rng, 40, 1000);
+  PairList a, b;
+  EXPECT_EQ(a.revision(), b.revision());  // both empty
+  a.replace(keys);
+  b.replace(keys);
+  EXPECT_NE(a.revision(), b.revision());
+  const PairList c = a;
+  EXPECT_EQ(c.revision(), a.revision());
+  const std::uint64_t before = a.revision();
+  a.replace(keys);  // same keys, still a new revision: the list cannot tell
+  EXPECT_NE(a.revision(), before);
+  EXPECT_NE(a.revision(), b.revision());
+  b.restore(keys, std::vector<ContactHistory>(keys.size()), std::vector<std::uint8_t>(keys.size(), 1));
+  EXPECT_NE(b.revision(), a.revision());
+  EXPECT_EQ(b.keys(), keys);
+  EXPECT_EQ(b.active_count(), keys.size());
+  EXPECT_EQ(b.force.size(), keys.size());
+}
+
+TEST(PairList, RestoreRejectsMismatchedArrays) {
+  PairList p;
+  EXPECT_THROW(p.restore({1, 2}, std::vector<ContactHistory>(1), std::vector<std::uint8_t>(2, 0)), std::invalid_argument);
+  EXPECT_THROW(p.restore({1, 2}, std::vector<ContactHistory>(2), std::vector<std::uint8_t>(3, 0)), std::invalid_argument);
+  EXPECT_EQ(p.size(), 0u);
 }
 
 }  // namespace

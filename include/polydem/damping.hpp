@@ -40,7 +40,9 @@ namespace polydem {
 class ContactSchedule {
  public:
   /// Rebuilds the orders if the pair keys, the number of grains or the grains' motion
-  /// changed since the last call (compared against copies: safe against any change).
+  /// changed since the last call. The keys are recognised by the list's revision (every
+  /// change of them draws a new one), the motion by a copy (1 B per grain): a copy of
+  /// the keys was 28 B per grain of a 1 KiB budget (docs/performance.md, "Memory").
   void update(const PairList& pairs, const Grains& g);
 
   /// Pair indices grouped by colour, ascending within a colour; colour c < colours() is
@@ -71,10 +73,11 @@ class ContactSchedule {
   std::vector<GrainState> grain_state;
   std::vector<double> block_sum;
 
- std::size_t change_detector_bytes() const { return keys_.capacity() * sizeof(std::uint64_t) + motion_.capacity(); }
+  std::size_t change_detector_bytes() const { return motion_.capacity(); }
 
  private:
-  std::vector<std::uint64_t> keys_;
+  std::uint64_t revision_ = 0;
+  std::size_t pair_count_ = std::size_t(-1);  ///< with revision_: a moved-from list differs
   std::vector<Motion> motion_;
   std::size_t grains_ = std::size_t(-1);
 };

@@ -173,7 +173,7 @@ TEST(Soak, MillionStepsOfLoadUnloadCyclesKeepBooksStressesAndMemory) {
         if (::testing::Test::HasFatalFailure()) return;
         max_pairs = std::max(max_pairs, w.pairs.size());
         min_pairs = std::min(min_pairs, w.pairs.size());
-        max_pair_capacity = std::max(max_pair_capacity, w.pairs.key.capacity());
+        max_pair_capacity = std::max(max_pair_capacity, w.pairs.keys().capacity());
         if ((w.step_count - step0) % 100000 == 0) {
           const Energies& en = w.energies;
           std::cout << "[ info ] step " << w.step_count - step0 << ": balance error " << en.balance() - balance0
@@ -227,7 +227,7 @@ TEST(Soak, MillionStepsOfLoadUnloadCyclesKeepBooksStressesAndMemory) {
   // The pair list holds candidates within the skin only: bounded by a few per grain.
   const std::size_t grains = w.grains.size();
   EXPECT_LE(max_pairs, 4 * grains);
-  EXPECT_LE(w.pairs.key.capacity(), 2 * max_pairs + 64);
+  EXPECT_LE(w.pairs.keys().capacity(), 2 * max_pairs + 64);
   EXPECT_EQ(w.loads.size(), 1u);
 
   // The state at the recurring point (p0, 0) does not run away: granular samples ratchet
@@ -268,7 +268,7 @@ TEST(Soak, MillionStepsOfLoadUnloadCyclesKeepBooksStressesAndMemory) {
             << worst_boundary << " p0\n"
             << "[ info ] memory: VmRSS after cycle 1 " << rss_after_first / 1024 << " KiB, at the end " << rss_end / 1024
             << " KiB (growth " << (rss_end - rss_after_first) / 1024 << " KiB); pairs " << min_pairs << ".." << max_pairs
-            << " (after cycle 1: " << pairs_after_first << ", capacity " << w.pairs.key.capacity() << ")\n"
+            << " (after cycle 1: " << pairs_after_first << ", capacity " << w.pairs.keys().capacity() << ")\n"
             << "[ info ] eps_v at (p0, 0): first " << eps_v_at_p0.front() << ", after cycle 1 " << eps_v_at_p0[1]
             << ", last " << eps_v_at_p0.back() << "; ratchet per return early " << early << ", late " << late << "\n";
 }
