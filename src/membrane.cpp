@@ -2,6 +2,8 @@
 // bending-angle rule. See docs/membrane.md for the algorithm and its guarantees.
 #include "polydem/membrane.hpp"
 
+#include "polydem/predicates.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -17,15 +19,17 @@ namespace {
 using u32 = std::uint32_t;
 constexpr u32 kNone = std::numeric_limits<u32>::max();
 
-int sign(double v) { return (v > 0.0) - (v < 0.0); }
-double orient(Vec2 a, Vec2 b, Vec2 c) { return cross(b - a, c - a); }
+// Every orientation decision of the builder (hull, segment crossings, inside a grain) is
+// exact (orient_sign): with rounded signs, which far-away edges and grains a test met,
+// hence the grid's cell sizes, could change the membrane of near-degenerate inputs
+// (docs/membrane.md, "Exact predicates").
 
 /// Closed segment intersection (touching counts), for segments without shared endpoints.
 bool segments_intersect(Vec2 p1, Vec2 p2, Vec2 q1, Vec2 q2) {
-  const int o1 = sign(orient(p1, p2, q1));
-  const int o2 = sign(orient(p1, p2, q2));
-  const int o3 = sign(orient(q1, q2, p1));
-  const int o4 = sign(orient(q1, q2, p2));
+  const int o1 = orient_sign(p1, p2, q1);
+  const int o2 = orient_sign(p1, p2, q2);
+  const int o3 = orient_sign(q1, q2, p1);
+  const int o4 = orient_sign(q1, q2, p2);
   if (o1 == 0 && o2 == 0) {  // collinear: overlap of the projections
     const bool use_x = std::abs(p2.x - p1.x) >= std::abs(p2.y - p1.y);
     auto lo_hi = [use_x](Vec2 a, Vec2 b) {
@@ -91,7 +95,8 @@ struct Grid {
 
 class Builder {
  public:
-  Builder(std::span<const Vec2> v, std::span<const u32> off, double theta) : wv_(v), off_(off), theta_(theta) {}
+  Builder(std::span<const Vec2> v, std::span<const u32> off, const MembraneOptions& o)
+      : wv_(v), off_(off), theta_(o.theta_th), cell_scale_(o.cell_scale) {}
 
   Membrane run() {
     validate();
@@ -106,6 +111,7 @@ class Builder {
   std::span<const Vec2> wv_;
   std::span<const u32> off_;
   double theta_;
+  double cell_scale_;
   // The builder indexes every vertex of the sample, and its first build is the peak of a
   // run's memory (docs/performance.md, "Memory"), so per vertex it keeps its place in
   // the sorted order and a cell entry only (4 bytes each): a unique position is named by
@@ -139,6 +145,8 @@ class Builder {
     for (std::size_t g = 0; g + 1 < off_.size(); ++g)
       if (off_[g + 1] < off_[g] + 3) throw std::invalid_argument("build_membrane: a grain has fewer than 3 vertices");
     if (!(theta_ >= 0.0 && theta_ < M_PI)) throw std::invalid_argument("build_membrane: theta_th must be in [0, pi)");
+    if (!(cell_scale_ >= 0.25 && cell_scale_ <= 16.0))
+      throw std::invalid_argument("build_membrane: cell_scale must be in [0.25, 16]");
     for (const Vec2& p : wv_)
       if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw std::invalid_argument("build_membrane: non-finite vertex");
   }
@@ -196,7 +204,7 @@ class Builder {
     const double ext = std::max(w, hgt);
     diag_ = std::hypot(w, hgt);
     const double n = static_cast<double>(m_);
-    double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 2.0;
+    double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 2.0 * cell_scale_;
     if (!(h > 0.0)) h = 1.0;
     h = std::max(h, ext / 4096.0);
     grid_.h = h;
@@ -217,7 +225,7 @@ class Builder {
     cell_stamp_.assign(cells, 0);
     // grains by bounding box, for the "vertex strictly inside another grain" test
     const u32 ng = static_cast<u32>(off_.size() - 1);
-    double hg = std::max(2.0 * std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    double hg = std::max(2.0 * cell_scale_ * std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
     if (!(hg > 0.0)) hg = 1.0;  // all vertices at one point (refused later as collinear)
     ggrid_ = {xmin, ymin, hg, std::max(1, static_cast<int>(std::floor(w / hg)) + 1),
               std::max(1, static_cast<int>(std::floor(hgt / hg)) + 1)};
@@ -260,8 +268,8 @@ class Builder {
         const u32 g = gcell_grains_[i];
         for (u32 k = off_[g]; k < off_[g + 1] && !hit; ++k) {
           const Vec2 q1 = wv_[k], q2 = wv_[(k + 1 == off_[g + 1]) ? off_[g] : k + 1];
-          hit = sign(orient(pp, pq, q1)) * sign(orient(pp, pq, q2)) < 0 &&
-                sign(orient(q1, q2, pp)) * sign(orient(q1, q2, pq)) < 0;
+          hit = orient_sign(pp, pq, q1) * orient_sign(pp, pq, q2) < 0 &&
+                orient_sign(q1, q2, pp) * orient_sign(q1, q2, pq) < 0;
         }
       }
     });
@@ -278,7 +286,7 @@ class Builder {
       bool inside = true;
       for (u32 k = off_[g]; k < off_[g + 1] && inside; ++k) {
         const u32 k1 = (k + 1 == off_[g + 1]) ? off_[g] : k + 1;
-        inside = orient(wv_[k], wv_[k1], q) > 0.0;
+        inside = orient_sign(wv_[k], wv_[k1], q) > 0;
       }
       if (inside) return true;
     }
@@ -294,13 +302,13 @@ class Builder {
     for (u32 i = 0; i < nv; ++i) {
       if (!head(i)) continue;
       last = i;
-      while (h.size() >= 2 && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
+      while (h.size() >= 2 && orient_sign(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0) h.pop_back();
       h.push_back(i);
     }
     const std::size_t lower = h.size() + 1;
     for (u32 i = last; i-- > 0;) {
       if (!head(i)) continue;
-      while (h.size() >= lower && orient(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0.0) h.pop_back();
+      while (h.size() >= lower && orient_sign(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0) h.pop_back();
       h.push_back(i);
     }
     h.pop_back();
@@ -419,8 +427,8 @@ class Builder {
     // deeper vertex would leave it outside; keep the edge.
     if (covered(c)) return false;
     const Vec2 pa = pos(a), pb = pos(b), pc = pos(c);
-    const double s = cross(pb - pa, pc - pa);
-    if (s > 0.0) {
+    const bool cut = orient_sign(pa, pb, pc) > 0;  // c strictly inside: a triangle is cut away
+    if (cut) {
       // The removed triangle (a, b, c) must not cut into a grain that has a vertex at a
       // corner of it (interior angles at a: b->c, at b: c->a, at c: a->b, all CCW).
       if (grain_cone_hit(a, pb - pa, pc - pa)) return false;
@@ -432,7 +440,7 @@ class Builder {
     if (edge_blocked(a, c, a, b) || edge_blocked(c, b, a, b)) return false;
     // A grain may cross the removed triangle as a band, with all its vertices outside
     // it (possible for thin, deep triangles): the new edges must not cross grain edges.
-    if (s > 0.0 && (crosses_grain(a, c) || crosses_grain(c, b))) return false;
+    if (cut && (crosses_grain(a, c) || crosses_grain(c, b))) return false;
     if (folds(a, b, c)) return false;
     link(a, c);
     link(c, b);
@@ -494,7 +502,7 @@ class Builder {
 
 Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const std::uint32_t> offsets,
                         const MembraneOptions& options) {
-  Builder b(world_vertices, offsets, options.theta_th);
+  Builder b(world_vertices, offsets, options);
   return b.run();
 }
 

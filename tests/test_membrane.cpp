@@ -344,11 +344,43 @@ TEST(Membrane, LargeThresholdFollowsPoresBetterThanSmall) {
   }
 }
 
+// The builder's result is a function of the input alone, not of its grid: its
+// orientation tests are exact (src/predicates.cpp). With rounded ones, the five nearly
+// collinear triangles below (found in review, docs/membrane.md) gave two different
+// membranes for two cell sizes: a rounded orientation of 0 let segments 9 units apart
+// "intersect", and a point far outside a flat grain's box came out inside it.
+TEST(Membrane, ResultDoesNotDependOnGridCells) {
+  Sample flat;
+  flat.add({{7.056712265110817, 1.2460761946143719}, {7.9567122651108173, 1.4049984424007245},
+            {7.5067122651108171, 1.3255373185075483}}, {});
+  flat.add({{11.449999999999999, 2.0218441523930415}, {11.9, 2.1013052762862179}, {11, 1.9423830284998651}}, {});
+  flat.add({{22.060718560590846, 3.8954877571457849}, {22.960718560590845, 4.0544100049321372},
+            {22.510718560590846, 3.9749488810389613}}, {});
+  flat.add({{27, 4.767667433590578}, {27.899999999999999, 4.9265896813769308}, {27.449999999999999, 4.8471285574837539}},
+           {});
+  flat.add({{35, 6.1803096361359344}, {35.899999999999999, 6.3392318839222872}, {35.450000000000003, 6.2597707600291104}},
+           {});
+  std::vector<Sample> samples{flat};
+  for (std::uint64_t seed : {3u, 8u, 21u}) samples.push_back(jittered(seed, 9, 7, 1.0, {-37.0, 120.0}, 0.2, 0.4));
+  samples.push_back(jittered(2024, 30, 30, 0.01, {5.0, 5.0}, 0.1, 0.15));
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    for (double th : {M_PI / 8, M_PI / 4, M_PI / 2, 2.5}) {
+      const Membrane ref = build_membrane(samples[k].v, samples[k].off, {th, 1.0});
+      for (double scale : {0.25, 0.5, 0.75, 1.5, 2.0, 4.0, 16.0}) {
+        const Membrane m = build_membrane(samples[k].v, samples[k].off, {th, scale});
+        EXPECT_EQ(m.vertices, ref.vertices) << "sample " << k << " theta " << th << " cell_scale " << scale;
+      }
+    }
+}
+
 TEST(Membrane, RejectsBadInput) {
   Sample s;
   s.add({{0, 0}, {1, 0}, {0, 1}}, {0.3, 0.3});
   EXPECT_THROW(build_membrane(s.v, s.off, {-0.1}), std::invalid_argument);
   EXPECT_THROW(build_membrane(s.v, s.off, {M_PI}), std::invalid_argument);
+  EXPECT_THROW(build_membrane(s.v, s.off, {M_PI / 4, 0.2}), std::invalid_argument);
+  EXPECT_THROW(build_membrane(s.v, s.off, {M_PI / 4, 17.0}), std::invalid_argument);
+  EXPECT_THROW(build_membrane(s.v, s.off, {M_PI / 4, std::nan("")}), std::invalid_argument);
   const std::vector<std::uint32_t> bad{0, 2};
   EXPECT_THROW(build_membrane(s.v, bad, {}), std::invalid_argument);
   // Degenerate extents: every vertex at one point, or all on one vertical line (zero

@@ -33,13 +33,19 @@ struct MembraneOptions {
   /// membrane vertex the contour turns inwards by at most theta_th. 0 gives the convex
   /// hull (plus vertices lying exactly on it), larger values follow the pores deeper.
   double theta_th = M_PI / 4.0;
+  /// Size of the builder's search-grid cells relative to the default, in [0.25, 16]. A
+  /// tuning knob only: the membrane does not depend on it (its orientation tests are
+  /// exact, docs/membrane.md, "Exact predicates"); smaller cells cost memory, larger
+  /// ones time.
+  double cell_scale = 1.0;
 };
 
 /// Builds the membrane around the grains. Grain g has the counter-clockwise convex
 /// world vertices world_vertices[offsets[g] .. offsets[g+1]); offsets has n+1 entries,
 /// offsets[0] == 0 and offsets[n] == world_vertices.size().
 /// Deterministic: depends only on the input values and their order.
-/// Throws std::invalid_argument on malformed offsets, theta_th outside [0, pi),
+/// Throws std::invalid_argument on malformed offsets, theta_th outside [0, pi), cell_scale
+/// outside [0.25, 16],
 /// non-finite coordinates, or when all vertices are collinear.
 /// Cost: O(V log V) for the hull plus roughly O(M * (L/h)) for the refinement, V the
 /// number of vertices, M the membrane size, L/h the edge length in grid cells.

@@ -1,0 +1,43 @@
+#pragma once
+// Exact geometric predicates on double coordinates.
+//
+// Why: a rounded orientation can have the wrong sign, or come out exactly 0, for nearly
+// collinear points, and a construction that branches on it (the membrane builder's hull,
+// its segment-crossing and inside-a-grain tests) can then give results that depend on
+// incidental choices such as its grid cells (docs/membrane.md, "Exact predicates").
+// orient_sign gives the sign the determinant has in exact arithmetic on the input
+// values, so such decisions are functions of the input alone.
+#include <cmath>
+
+#include "polydem/vec2.hpp"
+
+namespace polydem {
+
+namespace detail {
+/// The exact stage of orient_sign, for the cases its filter cannot decide (rare:
+/// nearly collinear points); out of line so that the filter inlines.
+int orient_sign_exact(Vec2 a, Vec2 b, Vec2 c);
+}  // namespace detail
+
+/// Sign (+1, 0, -1) of cross(b - a, c - a), evaluated exactly: +1 when a, b, c turn
+/// counter-clockwise, 0 when they are exactly collinear. A rounded evaluation decides
+/// when its error bound allows (Shewchuk's filter), otherwise the six products of the
+/// expanded determinant are summed without error. Assumes finite coordinates whose
+/// products neither overflow nor underflow (|x| between ~1e-150 and ~1e150, or 0).
+inline int orient_sign(Vec2 a, Vec2 b, Vec2 c) {
+  // Filter: Shewchuk's orient2d stage A ("Adaptive precision floating-point arithmetic
+  // and fast robust geometric predicates", 1997), with the bound taken over |l| + |r|
+  // whatever the signs, which needs no branch on them (they are data, a coin toss for
+  // the branch predictor). When the signs differ, or one product is 0, |det| = |l| + |r|
+  // passes the test, and rightly: a rounded difference keeps the sign of the exact one,
+  // so the rounded determinant then has the exact sign.
+  const double l = (a.x - c.x) * (b.y - c.y), r = (a.y - c.y) * (b.x - c.x);
+  const double det = l - r;
+  constexpr double eps = 0x1p-53;  // half an ulp of 1
+  constexpr double bound = (3.0 + 16.0 * eps) * eps;
+  if (std::abs(det) >= bound * (std::abs(l) + std::abs(r))) [[likely]]
+    return (det > 0.0) - (det < 0.0);
+  return detail::orient_sign_exact(a, b, c);
+}
+
+}  // namespace polydem
