@@ -43,8 +43,10 @@ std::vector<StressPoint> read_path_points(const Tab& t, double p0) {
       const std::string key = std::string(keys[k]) + "[" + std::to_string(i) + "]";
       if (!v) t.fail(keys[k], key + ": expected [a, b] with two finite numbers");
       const double scale = (k >= 2) ? p0 : 1.0;
-      const StressPoint sp = (k % 2 == 0) ? StressPoint::from_pq(v->x * scale, v->y * scale)
-                                          : StressPoint{v->x * scale, v->y * scale};
+      // value_or: v is set here (fail does not return), but GCC 12 warns otherwise.
+      const Vec2 pt = v.value_or(Vec2{});
+      const StressPoint sp = (k % 2 == 0) ? StressPoint::from_pq(pt.x * scale, pt.y * scale)
+                                          : StressPoint{pt.x * scale, pt.y * scale};
       if (!(sp.sigma1 >= 0.0) || !(sp.sigma3 >= 0.0))
         t.fail(keys[k], key + ": sigma1 and sigma3 must be >= 0 (a membrane cannot pull)");
       out.push_back(sp);

@@ -93,6 +93,12 @@ TEST_F(PaperCli, EveryStepRunsAndTheReportIsWritten) {
       << report.substr(0, 600);
   for (const char* f : {"central/summary.json", "biaxial/biaxial.csv", "sweep/sweep_summary.json", "reload/summary.json"})
     EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
+  // A user's experiment file is not reported as the paper's settings, also when the
+  // report is rewritten from the directory alone.
+  EXPECT_NE(report.find("- settings: **custom**"), std::string::npos) << report.substr(0, 900);
+  EXPECT_EQ(report.find("full (the paper's)"), std::string::npos);
+  ASSERT_EQ(sh(std::string(POLYDEM_BINARY_DIR) + "/polydem paper -q --report-only -o " + (dir / "a").string()), 0);
+  EXPECT_NE(slurp(dir / "a" / "report.md").find("- settings: **custom**"), std::string::npos);
   // A finished run is not run over by mistake: a second run needs --force or --resume.
   EXPECT_EQ(sh(paper("a") + " 2>/dev/null"), 2);
   // --resume of a finished run keeps every step (nothing but the plot runs again).
