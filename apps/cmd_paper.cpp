@@ -30,6 +30,7 @@
 #include "commands.hpp"
 #include "polydem/atomic_file.hpp"
 #include "polydem/input_error.hpp"
+#include "polydem/read_file.hpp"
 #include "polydem/run_info.hpp"
 #include "polydem/version.hpp"
 
@@ -260,13 +261,7 @@ int run_child(const std::string& cmd) {
 }
 
 /// The whole file, or nothing when it cannot be read.
-std::optional<std::string> read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::optional<std::string> read_text(const fs::path& p) { return polydem::try_read_file(p.string()); }
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);

@@ -18,8 +18,6 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <cmath>
 #include <memory>
@@ -28,6 +26,7 @@
 
 #include "polydem/experiment.hpp"
 #include "polydem/probe.hpp"
+#include "polydem/read_file.hpp"
 #include "polydem/stress_path.hpp"
 
 namespace {
@@ -38,13 +37,10 @@ using namespace polydem;
 /// is its last table, so the key is appended there).
 std::string experiment_text() {
   const std::string path = std::string(POLYDEM_SOURCE_DIR) + "/examples/experiments/paper.toml";
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string s = ss.str();
+  std::string s = polydem::try_read_file(path).value_or("");
   const std::string from = "t0_over_ts = 1250.0";
   const auto at = s.find(from);
-  if (!in || at == std::string::npos) throw std::runtime_error("bench_sweep_scaling: cannot read t0_over_ts of " + path);
+  if (at == std::string::npos) throw std::runtime_error("bench_sweep_scaling: cannot read t0_over_ts of " + path);
   s.replace(at, from.size(), "t0_over_ts = 100.0");
   return s + "drift_correction = false\n";
 }

@@ -1,14 +1,12 @@
 // Checkpoint file format and World (de)serialisation (checkpoint.hpp, docs/checkpoint.md).
 #include "polydem/checkpoint.hpp"
 
-#include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "polydem/atomic_file.hpp"
+#include "polydem/read_file.hpp"
 #include "polydem/run_info.hpp"
 #include "polydem/state_hash.hpp"
 #include "polydem/world.hpp"
@@ -121,12 +119,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "file", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(path, 0, "file", "read error");
-  return decode_checkpoint(s.str(), path);
+  return decode_checkpoint(read_file(path, "checkpoint"), path);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -4,15 +4,14 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include "polydem/atomic_file.hpp"
 #include "polydem/input_error.hpp"
+#include "polydem/read_file.hpp"
 #include "polydem/runner.hpp"
 #include "polydem/vtk_writer.hpp"
 #include "toml_table.hpp"
@@ -61,11 +60,7 @@ std::string num(double v) { return fmt::format("{:.17g}", v); }
 }  // namespace
 
 ExperimentConfig load_experiment(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "file", "cannot open experiment file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return load_experiment_from_string(ss.str(), path);
+  return load_experiment_from_string(read_file(path, "experiment file"), path);
 }
 
 ExperimentConfig load_experiment_from_string(const std::string& text, const std::string& path) {

@@ -9,12 +9,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <vector>
+
+#include "polydem/read_file.hpp"
 
 namespace polydem {
 namespace {
@@ -227,12 +227,7 @@ void write_sample(const Sample& s, const std::string& path) {
 }
 
 Sample read_sample(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "file", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path, 0, "file", "read error");
-  Parser p(path, split_lines(ss.str()));
+  Parser p(path, split_lines(read_file(path, "sample file")));
 
   // Header.
   {

@@ -4,12 +4,10 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include <toml++/toml.h>
@@ -18,6 +16,7 @@
 
 #include "polydem/input_error.hpp"
 #include "polydem/polygon.hpp"
+#include "polydem/read_file.hpp"
 #include "polydem/sample_io.hpp"
 
 namespace polydem {
@@ -130,11 +129,7 @@ int find_material(const Scene& scene, const std::string& name) {
 }
 
 Scene load_scene(const std::string& path, const SceneSchema& schema) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "file", "cannot open scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return load_scene_from_string(ss.str(), path, schema);
+  return load_scene_from_string(read_file(path, "scene file"), path, schema);
 }
 
 Scene load_scene_from_string(const std::string& text, const std::string& path, const SceneSchema& schema) {
