@@ -3,6 +3,7 @@
 #include "polydem/damping.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -29,6 +30,29 @@ inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
   } else {
     for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
   }
+}
+
+// Sums over the grains in fixed blocks of kSumBlock grains: each block in index order,
+// then the blocks in order, so the additions are the same for any thread count. The
+// blocks run on the threads with the static partition of the other grain passes: a
+// serial pass would pull every grain's Gear state into one core's cache, and the next
+// step's predictor on the other thread would then have to fetch its half back (this
+// made the two-thread predictor no faster than one thread at 40,000 grains).
+constexpr std::size_t kSumBlock = 1024;
+template <std::size_t K, class F>
+std::array<double, K> blocked_sums(std::size_t n, bool parallel, F&& add) {
+  const std::size_t nb = (n + kSumBlock - 1) / kSumBlock;
+  std::vector<std::array<double, K>> part(nb);
+  for_index(static_cast<std::ptrdiff_t>(nb), parallel, [&](std::ptrdiff_t b) {
+    std::array<double, K> acc{};
+    const std::size_t end = std::min(n, (static_cast<std::size_t>(b) + 1) * kSumBlock);
+    for (std::size_t i = static_cast<std::size_t>(b) * kSumBlock; i < end; ++i) add(i, acc);
+    part[b] = acc;
+  });
+  std::array<double, K> total{};
+  for (const auto& a : part)
+    for (std::size_t k = 0; k < K; ++k) total[k] += a[k];
+  return total;
 }
 
 }  // namespace
@@ -310,12 +334,12 @@ void World::external_stage() {
 void World::account_work() {
   // Work of the external forces over the step: force times the displacement of the
   // step (x^{n+1} - x^n), exact for forces constant over the step.
-  double w = 0.0;
-  for (std::size_t i = 0; i < grains.size(); ++i) {
-    if (grains.motion[i] == Motion::Fixed) continue;
-    w += dot(ext_force_[i], grains.lin[i][0] - start_position_[i]) + ext_torque_[i] * (grains.ang[i][0] - start_angle_[i]);
-  }
-  energies.work_external += w;
+  const auto w = blocked_sums<1>(grains.size(), parallel(), [this](std::size_t i, std::array<double, 1>& acc) {
+    if (grains.motion[i] == Motion::Fixed) return;
+    acc[0] += dot(ext_force_[i], grains.lin[i][0] - start_position_[i]) +
+              ext_torque_[i] * (grains.ang[i][0] - start_angle_[i]);
+  });
+  energies.work_external += w[0];
 }
 
 void World::correct() {
@@ -367,15 +391,14 @@ std::vector<ContactRecord> World::contact_snapshot() const {
 
 void World::refresh_energies() {
   const double dt = settings_.dt;
-  double kt = 0.0, kr = 0.0;
-  for (std::size_t i = 0; i < grains.size(); ++i) {
-    if (grains.motion[i] != Motion::Free) continue;
-    kt += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
+  const auto k = blocked_sums<2>(grains.size(), parallel(), [this, dt](std::size_t i, std::array<double, 2>& acc) {
+    if (grains.motion[i] != Motion::Free) return;
+    acc[0] += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
     const double w = grains.spin(i, dt);
-    kr += 0.5 * grains.inertia[i] * w * w;
-  }
-  energies.kinetic_translational = kt;
-  energies.kinetic_rotational = kr;
+    acc[1] += 0.5 * grains.inertia[i] * w * w;
+  });
+  energies.kinetic_translational = k[0];
+  energies.kinetic_rotational = k[1];
 }
 
 }  // namespace polydem

@@ -243,8 +243,9 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
-  // The damping sweep (colours) and the accumulate stage (gather lists) run on the
-  // OpenMP threads here; the state, the viscous forces and the books must not change.
+  // The damping sweep (colours), the accumulate stage (gather lists) and the energy sums
+  // run on the OpenMP threads here; the state, the viscous forces and the books must not
+  // change.
   const auto run = [](int threads) {
 #ifdef POLYDEM_HAVE_OPENMP
     omp_set_num_threads(threads);
@@ -262,14 +263,28 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
       std::memcpy(&b, &h.ft_visc, 8);
       visc = visc * 1000003u ^ a ^ (b << 1);
     }
-    return std::array<std::uint64_t, 3>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
+    // The kinetic energy is a blocked sum over the grains (1600 grains: two blocks, on
+    // the threads); cross-checked against a plain sum in long double, which a lost or
+    // doubled grain or block would miss by far more than round-off.
+    long double kt = 0.0L, kr = 0.0L;
+    for (std::size_t i = 0; i < w.grains.size(); ++i) {
+      if (w.grains.motion[i] != Motion::Free) continue;
+      const Vec2 v = w.grains.velocity(i, w.settings().dt);
+      const double om = w.grains.spin(i, w.settings().dt);
+      kt += 0.5L * w.grains.mass[i] * (static_cast<long double>(v.x) * v.x + static_cast<long double>(v.y) * v.y);
+      kr += 0.5L * w.grains.inertia[i] * static_cast<long double>(om) * om;
+    }
+    EXPECT_GT(kt, 0.0L);
+    EXPECT_NEAR(w.energies.kinetic_translational / static_cast<double>(kt), 1.0, 1e-12);
+    EXPECT_NEAR(w.energies.kinetic_rotational / static_cast<double>(kr), 1.0, 1e-12);
+    return std::array<std::uint64_t, 5>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping),
+                                        std::bit_cast<std::uint64_t>(w.energies.kinetic_translational),
+                                        std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational)};
   };
   const auto one = run(1);
   const auto two = run(2);
 #ifdef POLYDEM_HAVE_OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
-  EXPECT_EQ(one[0], two[0]);
-  EXPECT_EQ(one[1], two[1]);
-  EXPECT_EQ(one[2], two[2]);
+  for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
 }
