@@ -388,17 +388,18 @@ std::string make_report(const Options& o, const std::vector<Step>& steps, double
   r << "- command line: `" << polydem::cli::command_line() << "`\n";
   // The settings the results were made with, from the experiment file the run wrote
   // (also for --report-only): the paper's, --quick, or a user's (--experiment FILE).
-  const std::string used = read_text(d / "experiments" / "central.toml").value_or("");
+  // With --report-only the command line says nothing about the run: only the file does.
+  const std::optional<std::string> used = read_text(d / "experiments" / "central.toml");
   std::string settings;
-  if (used == experiment_text(false))
+  if (!used)
+    settings = "not known (no experiments/central.toml)";
+  else if (*used == experiment_text(false))
     settings = "full (the paper's)";
-  else if (used == experiment_text(true))
+  else if (*used == experiment_text(true))
     settings = "**--quick** (reduced: see docs/paper.md)";
-  else if (used.empty())
-    settings = o.quick ? "**--quick** (reduced: see docs/paper.md)" : "not known (no experiments/central.toml)";
   else
     settings = "**custom**: `experiments/central.toml` differs from this build's paper and --quick settings" +
-               (o.experiment.empty() ? std::string() : " (from --experiment `" + o.experiment + "`)");
+               (o.experiment.empty() || o.report_only ? std::string() : " (from --experiment `" + o.experiment + "`)");
   r << "- settings: " << settings << "\n";
   if (steps.empty())
     r << "- report rewritten with --report-only: steps and wall times not known (no steps.json)\n";

@@ -407,8 +407,10 @@ class Builder {
           const u32 p = cell_pts_[i];
           if (p == a || p == b) continue;
           const Vec2 pc = pos(p);
-          const double s = cross(ab, pc - pa);
-          if (s < 0.0 || s > best_s || (s == best_s && p > best)) continue;
+          // Ranked by the rounded height; the side (outer side: not a candidate) exactly.
+          const double s = std::max(0.0, cross(ab, pc - pa));
+          if (s > best_s || (s == best_s && p > best)) continue;
+          if (orient_sign(pa, pb, pc) < 0) continue;
           const double bend = std::atan2(std::abs(s), dot(pc - pa, pb - pc));  // abs: s may be -0.0
           if (!(bend <= theta_)) continue;
           best = p;

@@ -69,9 +69,12 @@ void PairList::replace(std::vector<std::uint64_t> new_keys) {
     }
   history.resize(n);
   active.resize(n);
+  // Unchanged keys (a Verlet rebuild that found the same candidates) keep the revision,
+  // so the orders derived from them are not recomputed.
+  const bool same = new_keys == key_;
   resize_with_headroom(key_, n);
   std::copy(new_keys.begin(), new_keys.end(), key_.begin());
-  revision_ = next_revision();
+  if (!same) revision_ = next_revision();
   for (std::vector<Vec2>* v : {&force, &point, &normal}) {
     resize_with_headroom(*v, n);
     std::fill(v->begin(), v->end(), Vec2{});
@@ -82,6 +85,10 @@ void PairList::restore(std::vector<std::uint64_t> keys, std::vector<ContactHisto
                        std::vector<std::uint8_t> act) {
   if (hist.size() != keys.size() || act.size() != keys.size())
     throw std::invalid_argument("PairList::restore: one history and one active flag per key");
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    if (!(first(keys[k]) < second(keys[k]))) throw std::invalid_argument("PairList::restore: a key without i < j");
+    if (k > 0 && !(keys[k - 1] < keys[k])) throw std::invalid_argument("PairList::restore: keys not strictly ascending");
+  }
   key_ = std::move(keys);
   history = std::move(hist);
   active = std::move(act);

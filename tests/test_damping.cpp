@@ -231,6 +231,19 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
   sc.update(c, w.grains);
   expect_same_orders(sc, fresh_b, "replaced list");
 
+  // A moved-from list keeps its revision but not its keys.
+  {
+    PairList d = c;
+    ContactSchedule sd;
+    sd.update(d, w.grains);
+    const PairList e = std::move(d);
+    EXPECT_EQ(e.keys(), other);
+    sd.update(d, w.grains);
+    ContactSchedule fresh_d;
+    fresh_d.update(d, w.grains);
+    expect_same_orders(sd, fresh_d, "moved-from list");
+  }
+
   // A grain that stops being free frees its pairs' colours.
   Grains g = w.grains;
   const std::uint32_t busy = PairList::first(other[other.size() / 2]);

@@ -94,9 +94,15 @@ TEST(PairList, EveryChangeOfTheKeysGivesANewRevision) {
   const PairList c = a;
   EXPECT_EQ(c.revision(), a.revision());
   const std::uint64_t before = a.revision();
-  a.replace(keys);  // same keys, still a new revision: the list cannot tell
+  a.replace(keys);  // same keys: same revision, nothing to recompute
+  EXPECT_EQ(a.revision(), before);
+  std::vector<std::uint64_t> more = keys;
+  more.push_back(keys.back() + 1);
+  a.replace(more);
   EXPECT_NE(a.revision(), before);
   EXPECT_NE(a.revision(), b.revision());
+  a.replace(keys);  // back to the old keys: a new revision all the same (a list keeps no history)
+  EXPECT_NE(a.revision(), before);
   b.restore(keys, std::vector<ContactHistory>(keys.size()), std::vector<std::uint8_t>(keys.size(), 1));
   EXPECT_NE(b.revision(), a.revision());
   EXPECT_EQ(b.keys(), keys);
@@ -108,6 +114,13 @@ TEST(PairList, RestoreRejectsMismatchedArrays) {
   PairList p;
   EXPECT_THROW(p.restore({1, 2}, std::vector<ContactHistory>(1), std::vector<std::uint8_t>(2, 0)), std::invalid_argument);
   EXPECT_THROW(p.restore({1, 2}, std::vector<ContactHistory>(2), std::vector<std::uint8_t>(3, 0)), std::invalid_argument);
+  const std::uint64_t k01 = pair_key(0, 1), k02 = pair_key(0, 2);
+  EXPECT_THROW(p.restore({k02, k01}, std::vector<ContactHistory>(2), std::vector<std::uint8_t>(2, 0)),
+               std::invalid_argument);  // not ascending
+  EXPECT_THROW(p.restore({k01, k01}, std::vector<ContactHistory>(2), std::vector<std::uint8_t>(2, 0)),
+               std::invalid_argument);  // duplicate
+  EXPECT_THROW(p.restore({std::uint64_t(3) << 32 | 1}, std::vector<ContactHistory>(1), std::vector<std::uint8_t>(1, 0)),
+               std::invalid_argument);  // i > j
   EXPECT_EQ(p.size(), 0u);
 }
 

@@ -89,8 +89,10 @@ TEST(Predicates, OrientSignOnSimpleTriangles) {
   EXPECT_EQ(orient_sign({0, 0}, {1, 1}, {2, 2}), 0);
   EXPECT_EQ(orient_sign({1, 1}, {1, 1}, {5, -3}), 0);  // repeated point
   // 0.1, 0.2, 0.3 are not collinear as doubles: 0.1 + 0.2 != 0.3.
-  const int s = orient_sign({0.0, 0.0}, {0.1, 0.1}, {0.3, 0.1 + 0.2});
-  EXPECT_NE(s, 0);
+  // As doubles 0.1 + 0.2 > 0.3, so (0.3, 0.1 + 0.2) lies above the line y = x: a
+  // counter-clockwise turn.
+  EXPECT_GT(0.1 + 0.2, 0.3);
+  EXPECT_EQ(orient_sign({0.0, 0.0}, {0.1, 0.1}, {0.3, 0.1 + 0.2}), 1);
 }
 
 }  // namespace

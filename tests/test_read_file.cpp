@@ -30,6 +30,7 @@ TEST(ReadFile, ReturnsTheBytesAsTheyAre) {
   EXPECT_EQ(try_read_file(p.string()).value_or(""), bytes);
   std::ofstream(p, std::ios::binary | std::ios::trunc).close();
   EXPECT_EQ(read_file(p.string()), "");  // empty is not an error
+  fs::remove_all(scratch());
 }
 
 TEST(ReadFile, ErrorsNameTheFileAndTheProblem) {
@@ -48,9 +49,21 @@ TEST(ReadFile, ErrorsNameTheFileAndTheProblem) {
     read_file(scratch().string(), "checkpoint");
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.reason(), "is a directory, not a checkpoint");
+    EXPECT_EQ(e.reason(), "cannot read checkpoint: it is a directory");
   }
   EXPECT_FALSE(try_read_file(scratch().string()).has_value());
+  // A file that opens but fails while being read (/proc/self/mem: reading offset 0
+  // fails) is an error, not an empty file.
+  if (fs::exists("/proc/self/mem")) {
+    try {
+      read_file("/proc/self/mem", "sample file");
+      FAIL() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.reason().rfind("read error in sample file: ", 0), 0u) << e.reason();
+    }
+    EXPECT_FALSE(try_read_file("/proc/self/mem").has_value());
+  }
+  fs::remove_all(scratch());
 }
 
 }  // namespace

@@ -28,7 +28,8 @@ class PairList {
   const std::vector<std::uint64_t>& keys() const { return key_; }
   std::uint64_t key(std::size_t p) const { return key_[p]; }
   /// Names the current key list: equal revisions of two lists mean equal keys (a copy
-  /// keeps its original's revision; every change draws a new, process-wide unique one).
+  /// keeps its original's revision; every change draws a new, process-wide unique one;
+  /// a replace() with the same keys keeps it).
   std::uint64_t revision() const { return revision_; }
 
   std::vector<ContactHistory> history;
@@ -48,8 +49,9 @@ class PairList {
   /// Replaces the candidates by `new_keys` (sorted), carrying each surviving contact's
   /// history and active flag over by key. Pairs that drop out were not in contact.
   void replace(std::vector<std::uint64_t> new_keys);
-  /// Sets the whole list (a checkpoint being loaded): keys sorted ascending, one history
-  /// and one active flag per key; the per-step results start at zero.
+  /// Sets the whole list (a checkpoint being loaded): keys strictly ascending with i < j,
+  /// one history and one active flag per key (else std::invalid_argument, and the list
+  /// is unchanged); the per-step results start at zero. The caller checks j < grains.
   void restore(std::vector<std::uint64_t> keys, std::vector<ContactHistory> history, std::vector<std::uint8_t> active);
   std::size_t active_count() const;
 

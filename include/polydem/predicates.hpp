@@ -22,8 +22,10 @@ int orient_sign_exact(Vec2 a, Vec2 b, Vec2 c);
 /// Sign (+1, 0, -1) of cross(b - a, c - a), evaluated exactly: +1 when a, b, c turn
 /// counter-clockwise, 0 when they are exactly collinear. A rounded evaluation decides
 /// when its error bound allows (Shewchuk's filter), otherwise the six products of the
-/// expanded determinant are summed without error. Assumes finite coordinates whose
-/// products neither overflow nor underflow (|x| between ~1e-150 and ~1e150, or 0).
+/// expanded determinant are summed without error. Assumes finite coordinates with
+/// magnitudes between ~1e-138 (2^-458: products of differences of nearby values must not
+/// underflow) and ~1e150 (products must not overflow), or 0; DEM coordinates in metres
+/// are far inside that range.
 inline int orient_sign(Vec2 a, Vec2 b, Vec2 c) {
   // Filter: Shewchuk's orient2d stage A ("Adaptive precision floating-point arithmetic
   // and fast robust geometric predicates", 1997), with the bound taken over |l| + |r|
