@@ -198,13 +198,13 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
   // Same size, other keys: drop the first pair, add one that is not a candidate.
   std::vector<std::uint64_t> other(keys.begin() + 1, keys.end());
   const std::uint32_t n = static_cast<std::uint32_t>(w.grains.size());
-  for (std::uint32_t j = n - 1;; --j)
+  for (std::uint32_t j = n - 1; j > 0; --j)
     if (!std::binary_search(keys.begin(), keys.end(), pair_key(0, j))) {
       other.push_back(pair_key(0, j));
       break;
     }
+  ASSERT_EQ(other.size(), keys.size()) << "grain 0 is a candidate of every grain";
   std::sort(other.begin(), other.end());
-  ASSERT_EQ(other.size(), keys.size());
 
   PairList a, b;
   a.replace(keys);

@@ -77,6 +77,27 @@ struct PaperCli : ::testing::Test {
   }
 };
 
+// The report's "settings:" line comes from the experiment file the run wrote. The files
+// of the committed full and --quick runs (docs/results/paper*/experiments) must read as
+// the paper's and the --quick settings. If this fails after a change of the embedded
+// paper.toml, those committed results were made with other settings than this build's:
+// regenerate them (docs/paper.md) rather than loosen the test.
+TEST_F(PaperCli, ReportOnlyNamesTheSettingsOfTheRunsFile) {
+  const fs::path results = fs::path(POLYDEM_SOURCE_DIR) / "docs" / "results";
+  for (const auto& [run, want] : std::vector<std::pair<std::string, std::string>>{
+           {"paper", "- settings: full (the paper's)"}, {"paper-quick", "- settings: **--quick**"}}) {
+    const fs::path out = dir / run;
+    fs::create_directories(out / "experiments");
+    fs::copy_file(results / run / "experiments" / "central.toml", out / "experiments" / "central.toml");
+    ASSERT_EQ(sh(std::string(POLYDEM_BINARY_DIR) + "/polydem paper -q --report-only -o " + out.string()), 0);
+    EXPECT_NE(slurp(out / "report.md").find(want), std::string::npos) << run;
+  }
+  // No experiment file: not known, whatever the command line says.
+  fs::create_directories(dir / "none");
+  ASSERT_EQ(sh(std::string(POLYDEM_BINARY_DIR) + "/polydem paper -q --report-only -o " + (dir / "none").string()), 0);
+  EXPECT_NE(slurp(dir / "none" / "report.md").find("- settings: not known"), std::string::npos);
+}
+
 TEST_F(PaperCli, EveryStepRunsAndTheReportIsWritten) {
   ASSERT_EQ(sh(paper("a") + " 2>/dev/null"), 0);
   const nlohmann::json steps = nlohmann::json::parse(slurp(dir / "a" / "steps.json"));
