@@ -260,9 +260,6 @@ int run_child(const std::string& cmd) {
   return st;
 }
 
-/// The whole file, or nothing when it cannot be read.
-std::optional<std::string> read_text(const fs::path& p) { return polydem::try_read_file(p.string()); }
-
 json read_json(const fs::path& p) {
   std::ifstream in(p);
   if (!in) return json();
@@ -389,7 +386,7 @@ std::string make_report(const Options& o, const std::vector<Step>& steps, double
   // The settings the results were made with, from the experiment file the run wrote
   // (also for --report-only): the paper's, --quick, or a user's (--experiment FILE).
   // With --report-only the command line says nothing about the run: only the file does.
-  const std::optional<std::string> used = read_text(d / "experiments" / "central.toml");
+  const std::optional<std::string> used = polydem::try_read_file((d / "experiments" / "central.toml").string());
   std::string settings;
   if (!used)
     settings = "not known (no experiments/central.toml)";
@@ -584,7 +581,7 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
     const std::string exe = self_exe();
     std::string text = experiment_text(o->quick);
     if (!o->experiment.empty()) {
-      const std::optional<std::string> t = read_text(o->experiment);
+      const std::optional<std::string> t = polydem::try_read_file(o->experiment);
       if (!t) throw polydem::InputError(o->experiment, 0, "--experiment", "cannot read the file");
       text = *t;
     }
@@ -607,7 +604,7 @@ polydem::cli::RegisterCommand reg{{"paper", "Run the paper's experiments end to 
       for (const Step& s : read_steps_json(sj, &earlier_total)) earlier[s.name] = s;
       for (const char* name : {"central", "biaxial", "sweep", "reload"}) {
         const fs::path toml = d / "experiments" / (std::string(name) + ".toml");
-        const std::optional<std::string> written = read_text(toml);
+        const std::optional<std::string> written = polydem::try_read_file(toml.string());
         if (written && *written != text)
           throw polydem::InputError(toml.string(), 0, "--resume",
                                     std::string("DIR was run with other settings (") +

@@ -411,7 +411,7 @@ class Builder {
           const double s = std::max(0.0, cross(ab, pc - pa));
           if (s > best_s || (s == best_s && p > best)) continue;
           if (orient_sign(pa, pb, pc) < 0) continue;
-          const double bend = std::atan2(std::abs(s), dot(pc - pa, pb - pc));  // abs: s may be -0.0
+          const double bend = std::atan2(s, dot(pc - pa, pb - pc));  // s >= +0 (max above)
           if (!(bend <= theta_)) continue;
           best = p;
           best_s = s;
