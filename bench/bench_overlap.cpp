@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numbers>
 #include <span>
 #include <string>
@@ -147,6 +148,29 @@ void BM_OverlapPolydemSimdCap(benchmark::State& st) {
   set_counters(st, p.a.size());
 }
 BENCHMARK(BM_OverlapPolydemSimdCap)->Arg(0)->Arg(1);
+
+// The same pairs through intersect_convex_batch (eight pairs per AVX-512 pass, one per
+// lane; bit-identical results), the way the contacts stage calls it: queries built and
+// results consumed inside the timed loop. The label gives the share of pairs the lanes
+// settled (the rest went to intersect_convex).
+void BM_OverlapPolydemBatch(benchmark::State& st) {
+  const Pairs& p = pairs();
+  const std::size_t n = p.a.size();
+  std::vector<polydem::OverlapQuery> q(n);
+  std::vector<polydem::Overlap> out(n);
+  std::unique_ptr<bool[]> hit(new bool[n]);
+  std::size_t settled = 0;
+  for (auto _ : st) {
+    for (std::size_t i = 0; i < n; ++i) q[i] = {p.a[i], p.b[i]};
+    settled = polydem::intersect_convex_batch(q, out.data(), hit.get());
+    double acc = 0.0;
+    for (std::size_t i = 0; i < n; ++i) acc += out[i].depth + out[i].centroid.x;
+    benchmark::DoNotOptimize(acc);
+  }
+  st.SetLabel("lanes settled " + std::to_string(100 * settled / n) + " %");
+  set_counters(st, n);
+}
+BENCHMARK(BM_OverlapPolydemBatch);
 
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {

@@ -35,6 +35,7 @@
 #endif
 
 #include "polydem/polygon.hpp"
+#include "overlap_rules.hpp"
 
 namespace polydem {
 namespace {
@@ -51,9 +52,7 @@ inline int bitcount(std::uint32_t x) {
   return static_cast<int>((x * 0x01010101u) >> 24);
 }
 
-// Two overlap areas below this fraction of (grain size)^2 count as touching: it is the
-// round-off level of the Green sums for touching grains (a few ulps of size^2).
-constexpr double kTouchAreaRel = 1e-13;
+using overlap_rules::kTouchAreaRel;
 
 // Vertex arrays are padded with zero edges to a multiple of four lanes, so the side loop
 // below can work on two or four edges at a time; the padding lanes give side 0 and are
@@ -1000,7 +999,7 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
                                std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
   if (!(area > kTouchAreaRel * size * size) || !std::isfinite(area)) return 0;
   const double box = std::min((pa.hi_x - pa.lo_x) * (pa.hi_y - pa.lo_y), (pb.hi_x - pb.lo_x) * (pb.hi_y - pb.lo_y));
-  if (area > box * (1.0 + 1e-12)) return -1;  // cannot happen; be safe
+  if (area > box * overlap_rules::kBoxSlack) return -1;  // cannot happen; be safe
   const double inv = 1.0 / (3.0 * a2);
   const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
   finish(a, b, area, o + Vec2{cx * inv, cy * inv}, p2 - p1, 2, o + p1, o + p2, out);

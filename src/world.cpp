@@ -19,6 +19,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // number of threads, and blocks are summed in order, so every total is bit-identical
 // whatever the thread count.
 constexpr std::size_t kBlock = 256;
+// Pairs whose overlaps are computed together (intersect_convex_batch) before their forces.
+constexpr std::size_t kOverlapChunk = 32;
 
 // `#pragma omp parallel for if (false)` still enters the OpenMP runtime (a team of one);
 // below WorldSettings::parallel_min_grains the loop runs as a plain loop instead.
@@ -192,11 +194,26 @@ void World::contacts_stage() {
   for_index(static_cast<std::ptrdiff_t>(nb), parallel(), [&](std::ptrdiff_t b) {
     BlockSums s;
     const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
+    // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical
+    // to intersect_convex pair by pair), then the contact law pair by pair in key order.
+    OverlapQuery query[kOverlapChunk];
+    Overlap overlap[kOverlapChunk];
+    bool touching[kOverlapChunk];
+    std::size_t chunk_begin = end;
     for (std::size_t p = static_cast<std::size_t>(b) * kBlock; p < end; ++p) {
       const std::uint32_t i = PairList::first(pairs.key(p));
       const std::uint32_t j = PairList::second(pairs.key(p));
-      Overlap ov;
-      if (!intersect_convex(grains.world(i), grains.world(j), ov)) {
+      if (p >= chunk_begin + kOverlapChunk || p < chunk_begin) {
+        chunk_begin = p;
+        const std::size_t n = std::min(kOverlapChunk, end - p);
+        for (std::size_t c = 0; c < n; ++c) {
+          const std::uint64_t key = pairs.key(p + c);
+          query[c] = {grains.world(PairList::first(key)), grains.world(PairList::second(key))};
+        }
+        intersect_convex_batch(std::span<const OverlapQuery>(query, n), overlap, touching);
+      }
+      const Overlap& ov = overlap[p - chunk_begin];
+      if (!touching[p - chunk_begin]) {
         // Separation ends the contact: its history dies with it (model.md §2).
         pairs.active[p] = 0;
         pairs.history[p] = ContactHistory{};

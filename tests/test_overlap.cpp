@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <cstring>
 #include <iterator>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -477,6 +479,63 @@ TEST(Overlap, SimdLevelsBitIdentical) {
   ::testing::Test::RecordProperty("simd_levels_compared", compared);
   std::cout << "[ info     ] SIMD levels compared bit for bit: " << compared
             << (best < 2 ? " (this CPU lacks the others: not checked here)" : "") << "\n";
+}
+
+TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
+  // intersect_convex_batch runs eight pairs per pass on AVX-512 and must give, pair for
+  // pair, the bits of intersect_convex: every vertex count 3..12 (the batch hands > 8 and
+  // < 3 to the scalar kernel), near-degenerate cases (exact zeros, touching, ties), all
+  // tail lengths (batches of 1..17 pairs) and every SIMD cap (below AVX-512 the batch is
+  // the plain loop). Fails on any lane mix-up, a wrong transpose or a reordered sum.
+  auto cases = dispatch_cases();
+  SplitMix64 rng{4242};
+  for (int it = 0; it < 3000; ++it) {  // shallow, step-like overlaps: mostly two crossings
+    const int n = 4 + it % 5, m = 4 + (it / 5) % 5;
+    const Poly a = random_convex(rng, {rng.range(-5, 5), rng.range(-5, 5)}, n);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(1.4, 2.6);
+    cases.emplace_back(a, random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, m));
+  }
+  const Poly tiny = {{0, 0}, {1, 0}};  // too few vertices: rejected by both
+  cases.emplace_back(tiny, rect(0, 0, 1, 1));
+  cases.emplace_back(rect(0, 0, 1, 1), tiny);
+  std::vector<Overlap> ref(cases.size());
+  std::vector<char> hit(cases.size());
+  std::size_t hits = 0;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    hit[c] = intersect_convex(cases[c].first, cases[c].second, ref[c]);
+    hits += hit[c] ? 1 : 0;
+  }
+  ASSERT_GT(hits, cases.size() / 3);  // the cases exercise overlaps, not only rejections
+  const int best = detail::overlap_simd_level();
+  for (int level = 0; level <= best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    std::size_t settled = 0;
+    for (std::size_t chunk : {std::size_t(1), std::size_t(5), std::size_t(8), std::size_t(13), std::size_t(17),
+                              cases.size()}) {
+      for (std::size_t s = 0; s < cases.size(); s += chunk) {
+        const std::size_t e = std::min(cases.size(), s + chunk);
+        std::vector<OverlapQuery> q;
+        for (std::size_t c = s; c < e; ++c) q.push_back({cases[c].first, cases[c].second});
+        std::vector<Overlap> out(q.size());
+        std::unique_ptr<bool[]> h(new bool[q.size()]);
+        // Poison the outputs: the batch must write every field of every pair.
+        for (Overlap& o : out) o.area = o.depth = o.length = std::numeric_limits<double>::quiet_NaN();
+        settled += intersect_convex_batch(q, out.data(), h.get());
+        for (std::size_t c = s; c < e; ++c) {
+          ASSERT_EQ(h[c - s], static_cast<bool>(hit[c])) << "level " << level << " chunk " << chunk << " case " << c;
+          ASSERT_TRUE(same_bits(out[c - s], ref[c])) << "level " << level << " chunk " << chunk << " case " << c;
+        }
+      }
+    }
+    // The vector lanes, not the scalar hand-over, must settle most pairs (six passes over
+    // the cases, about half of them two-crossing or apart); none below AVX-512.
+    if (level == 2)
+      EXPECT_GT(settled, 6 * cases.size() / 2) << "lanes settled " << settled;
+    else
+      EXPECT_EQ(settled, 0u);
+    ::testing::Test::RecordProperty("batch_lanes_settled_level" + std::to_string(level), std::to_string(settled));
+  }
+  detail::set_overlap_simd_limit(-1);
 }
 
 TEST(Overlap, TwoCrossingCasesAgreeWithReference) {

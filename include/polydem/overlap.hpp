@@ -59,6 +59,22 @@ struct Overlap {
 /// with area 0) when they are disjoint or only touch.
 bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out);
 
+/// One pair of intersect_convex_batch: grain i's polygon a and grain j's polygon b.
+struct OverlapQuery {
+  std::span<const Vec2> a, b;
+};
+
+/// intersect_convex on each pair of `q`: hit[k] and out[k] are, bit for bit, what
+/// intersect_convex(q[k].a, q[k].b, out[k]) returns and writes (tested). On AVX-512 it
+/// evaluates eight pairs per pass, one pair per vector lane, so that the long dependency
+/// chains of one pair (crossing search, divisions, Green sums) run side by side with
+/// seven others instead of one after another; pairs that need the general rules
+/// (containment, four or more crossings, a vertex exactly on an edge line, a short
+/// chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
+/// Returns how many pairs the vector lanes settled (0 without AVX-512): a figure for
+/// tests and benchmarks, not part of the result.
+std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit);
+
 /// Reference implementation: the robust path intersect_convex falls back to (clipped-edge
 /// Green sums over both boundaries, O(n m), no boundary topology). Same contract and the
 /// same results up to round-off, about twice as slow; for tests and debugging.
