@@ -4,6 +4,8 @@
 #include <bit>
 #include <cstring>
 
+#include "damping_lanes.hpp"
+
 namespace polydem {
 
 namespace {
@@ -123,8 +125,37 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   // a block (and of all blocks of the colour) are independent of each other.
   std::vector<double>& block_sum = sc.block_sum;
   block_sum.assign(sc.block_start.size(), 0.0);
+  const std::size_t ncol = sc.colours();
+  const bool lanes = damping_lanes::available();
   const auto sweep = [&](std::size_t b) {
     double removed = 0.0;
+    if (lanes && b < sc.colour_block[ncol]) {
+      // A colour's block: eight contacts per vector pass (damping_lanes.hpp), the same
+      // bits as the loop below.
+      std::uint32_t pp[8], ii[8], jj[8];
+      double gn[8], gt[8];
+      int count = 0;
+      for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+        const std::uint32_t p = sc.order[s];
+        if (!pairs.active[p]) continue;
+        pp[count] = p;
+        ii[count] = PairList::first(pairs.key(p));
+        jj[count] = PairList::second(pairs.key(p));
+        const ContactParams& cp = table(g.material[ii[count]], g.material[jj[count]]);
+        gn[count] = cp.gamma_n;
+        gt[count] = cp.gamma_t;
+        if (++count == 8) {
+          damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
+                                pairs.history.data(), count, dt, inv_dt, removed);
+          count = 0;
+        }
+      }
+      if (count > 0)
+        damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
+                              pairs.history.data(), count, dt, inv_dt, removed);
+      block_sum[b] = removed;
+      return;
+    }
     for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
       const std::uint32_t p = sc.order[s];
       if (!pairs.active[p]) continue;
@@ -180,7 +211,6 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
     block_sum[b] = removed;
   };
 
-  const std::size_t ncol = sc.colours();
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
     const std::ptrdiff_t nn = static_cast<std::ptrdiff_t>(n);

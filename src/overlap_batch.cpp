@@ -28,6 +28,7 @@
 #endif
 
 #include "overlap_rules.hpp"
+#include "simd_transpose.hpp"
 
 namespace polydem {
 
@@ -49,32 +50,6 @@ const bool g_cpu_vbmi2 = g_cpu_batch && __builtin_cpu_supports("avx512vbmi2");
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 #define POLYDEM_BATCH_TARGET __attribute__((target("avx512f,avx512cd"), always_inline)) inline
-
-// In-register transpose of eight rows of eight doubles: r[l][j] -> r[j][l]. Three
-// stages of two-source permutes: element pairs, then 128-bit, then 256-bit blocks.
-POLYDEM_BATCH_TARGET void transpose8(__m512d* r) {
-  // Stage 2 picks elements {0,1 | 4,5} (lo2) or {2,3 | 6,7} (hi2) of two stage-1 rows;
-  // stage 3 the low (lo3) or high (hi3) half of each of two stage-2 rows.
-  const __m512i lo2 = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0), hi2 = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
-  const __m512i lo3 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0), hi3 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
-  __m512d a[8], b[8];
-  for (int p = 0; p < 4; ++p) {
-    // a[2p] = (r_2p[0] r_2p+1[0] r_2p[2] r_2p+1[2] ...), a[2p+1] the odd elements.
-    a[2 * p] = _mm512_unpacklo_pd(r[2 * p], r[2 * p + 1]);
-    a[2 * p + 1] = _mm512_unpackhi_pd(r[2 * p], r[2 * p + 1]);
-  }
-  for (int h = 0; h < 2; ++h) {
-    // Rows 4h..4h+3: b[4h + e] holds element e (low half) and e + 4 (high half).
-    b[4 * h + 0] = _mm512_permutex2var_pd(a[4 * h + 0], lo2, a[4 * h + 2]);
-    b[4 * h + 1] = _mm512_permutex2var_pd(a[4 * h + 1], lo2, a[4 * h + 3]);
-    b[4 * h + 2] = _mm512_permutex2var_pd(a[4 * h + 0], hi2, a[4 * h + 2]);
-    b[4 * h + 3] = _mm512_permutex2var_pd(a[4 * h + 1], hi2, a[4 * h + 3]);
-  }
-  for (int e = 0; e < 4; ++e) {
-    r[e] = _mm512_permutex2var_pd(b[e], lo3, b[4 + e]);
-    r[4 + e] = _mm512_permutex2var_pd(b[e], hi3, b[4 + e]);
-  }
-}
 
 // The lane results are stored as Overlap's fields in this order (see batch8's end).
 static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 && offsetof(Overlap, p1) == 24 &&
@@ -101,8 +76,8 @@ POLYDEM_BATCH_TARGET void load8(const double* const* src, const std::int64_t* co
     lo[l] = _mm512_maskz_loadu_pd(mlo, src[l]);
     hi[l] = _mm512_maskz_loadu_pd(mhi, src[l] + 8);
   }
-  transpose8(lo);  // lo[2i] = x of vertex i, lo[2i+1] = y (i < 4)
-  transpose8(hi);  // vertices 4..7
+  simd::transpose8(lo);  // lo[2i] = x of vertex i, lo[2i+1] = y (i < 4)
+  simd::transpose8(hi);  // vertices 4..7
   for (int i = 0; i < 4; ++i) {
     p.x[i] = _mm512_sub_pd(lo[2 * i], ox);
     p.y[i] = _mm512_sub_pd(lo[2 * i + 1], oy);
@@ -421,8 +396,8 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
                        sy,
                        z,
                        z};
-    transpose8(res);
-    transpose8(res + 8);
+    simd::transpose8(res);
+    simd::transpose8(res + 8);
     for (int l = 0; l < kLanes; ++l) {
       if (!((done >> l) & 1u)) continue;
       double* o = reinterpret_cast<double*>(out[l]);

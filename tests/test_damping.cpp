@@ -102,7 +102,7 @@ namespace {
 // benchmark) with random grain velocities, a few fixed grains on the left edge, and
 // every OpenMP region open (parallel_min_grains = 0). 40 x 40 grains give ~5000
 // candidates, several sweep blocks per colour, so two threads really share the colours.
-World dense_world() {
+World dense_world(bool mixed = false, std::vector<Material>* materials = nullptr) {
   VoronoiOptions o;
   o.nx = o.ny = 40;
   o.width = o.height = 0.04;
@@ -118,18 +118,28 @@ World dense_world() {
   m.contact.gamma_n = 10.0 / ts;
   m.contact.gamma_t = 0.33 * m.contact.gamma_n;
   const double dt = 0.03 * ts;
+  // With `mixed`, a second material without normal damping on every third grain (pairs
+  // of it mix to half the normal rate; pairs of two of them have none).
+  Material m2 = m;
+  m2.name = "undamped-normal";
+  m2.contact.gamma_n = 0.0;
   test::SplitMix rng(11);
   Grains g;
+  int k = 0;
   for (const auto& p : polys) {
     const Vec2 c = polygon_centroid(p);
     const Motion mo = c.x < 0.002 ? Motion::Fixed : Motion::Free;
     const Vec2 v{rng.uniform(-1e-3, 1e-3), rng.uniform(-1e-3, 1e-3)};
-    g.add(p, m.density, 0, mo, mo == Motion::Free ? v : Vec2{}, mo == Motion::Free ? rng.uniform(-1.0, 1.0) : 0.0, dt);
+    const std::uint16_t mat = (mixed && ++k % 3 == 0) ? 1 : 0;
+    g.add(p, m.density, mat, mo, mo == Motion::Free ? v : Vec2{}, mo == Motion::Free ? rng.uniform(-1.0, 1.0) : 0.0,
+          dt);
   }
   WorldSettings ws;
   ws.dt = dt;
   ws.parallel_min_grains = 0;
-  return World(std::move(g), {m}, ws);
+  std::vector<Material> mats = mixed ? std::vector<Material>{m, m2} : std::vector<Material>{m};
+  if (materials) *materials = mats;
+  return World(std::move(g), mats, ws);
 }
 
 }  // namespace
@@ -300,4 +310,60 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
   omp_set_num_threads(omp_get_num_procs());
 #endif
   for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
+}
+
+TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
+  // On AVX-512 the colours' contacts are swept eight per vector pass
+  // (src/damping_lanes.cpp); the scalar per-contact code is the definition. One sweep of
+  // each on copies of a settled dense packing must leave the same velocities, viscous
+  // forces and per-block energy sums (bit for bit: the blocks are small enough for the
+  // order of the additions to show), here with fixed grains touching each other (no
+  // free grain: the contact is skipped), fixed grains shared by several contacts of a
+  // pass, and pairs with and without normal damping. Then whole runs must agree.
+  for (bool mixed : {false, true}) {
+    std::vector<Material> mats;
+    World w = dense_world(mixed, &mats);
+    w.run(10);
+    const PairTable table(mats);
+    const auto sweep = [&](bool lanes, Grains& g, PairList& pl, ContactSchedule& sc) {
+      detail::set_damping_lanes(lanes);
+      const double removed = damp_contacts(g, pl, table, w.settings().dt, sc);
+      detail::set_damping_lanes(true);
+      return removed;
+    };
+    Grains g0 = w.grains, g1 = w.grains;
+    PairList p0 = w.pairs, p1 = w.pairs;
+    ContactSchedule s0, s1;
+    const double r0 = sweep(false, g0, p0, s0), r1 = sweep(true, g1, p1, s1);
+    EXPECT_GT(r0, 0.0);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(r0), std::bit_cast<std::uint64_t>(r1)) << "mixed " << mixed;
+    ASSERT_EQ(s0.block_sum.size(), s1.block_sum.size());
+    ASSERT_GT(s0.block_sum.size(), 10u);
+    for (std::size_t b = 0; b < s0.block_sum.size(); ++b)
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(s0.block_sum[b]), std::bit_cast<std::uint64_t>(s1.block_sum[b]))
+          << "mixed " << mixed << " block " << b;
+    for (std::size_t i = 0; i < g0.size(); ++i) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.lin[i][1].x), std::bit_cast<std::uint64_t>(g1.lin[i][1].x)) << i;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.lin[i][1].y), std::bit_cast<std::uint64_t>(g1.lin[i][1].y)) << i;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.ang[i][1]), std::bit_cast<std::uint64_t>(g1.ang[i][1])) << i;
+    }
+    std::size_t zero_normal = 0, damped = 0;
+    for (std::size_t p = 0; p < p0.size(); ++p) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(p0.history[p].fn_visc), std::bit_cast<std::uint64_t>(p1.history[p].fn_visc));
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(p0.history[p].ft_visc), std::bit_cast<std::uint64_t>(p1.history[p].ft_visc));
+      zero_normal += (p0.active[p] && p0.history[p].fn_visc == 0.0 && p0.history[p].ft_visc != 0.0) ? 1 : 0;
+      damped += (p0.active[p] && p0.history[p].fn_visc != 0.0) ? 1 : 0;
+    }
+    EXPECT_GT(damped, 1000u);
+    if (mixed) EXPECT_GT(zero_normal, 50u) << "pairs without normal damping are exercised";
+
+    const auto run = [mixed](bool lanes) {
+      detail::set_damping_lanes(lanes);
+      World v = dense_world(mixed);
+      v.run(30);
+      detail::set_damping_lanes(true);
+      return std::array<std::uint64_t, 2>{state_hash(v), std::bit_cast<std::uint64_t>(v.energies.dissipated_damping)};
+    };
+    EXPECT_EQ(run(false), run(true)) << "mixed " << mixed;
+  }
 }

@@ -90,4 +90,10 @@ class ContactSchedule {
 double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& schedule,
                      bool parallel = false);
 
+namespace detail {
+/// Testing hook: with false, damp_contacts sweeps every contact by the scalar code even
+/// where the eight-lane AVX-512 sweep could run (both give the same bits; tested).
+void set_damping_lanes(bool enabled);
+}  // namespace detail
+
 }  // namespace polydem
