@@ -10,12 +10,14 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "polydem/heap_policy.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/run_info.hpp"
 #include "polydem/simulation_error.hpp"
 
 int main(int argc, char** argv) {
   using namespace polydem;
+  use_returning_heap();
   for (int i = 0; i < argc; ++i) cli::command_line() += (i ? " " : "") + std::string(argv[i]);
 
   CLI::App app{"polydem: 2D discrete-element simulation of convex polygonal grains\n"

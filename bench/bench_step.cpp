@@ -9,10 +9,14 @@
 #include <omp.h>
 #endif
 
+#include "polydem/heap_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
 
 namespace {
+
+// The heap policy of the polydem program, set before benchmark_main runs anything.
+const bool kHeapPolicy = (polydem::use_returning_heap(), true);
 
 void BM_Step(benchmark::State& state) {
   const int side = static_cast<int>(state.range(0));

@@ -16,6 +16,7 @@
 #include <omp.h>
 #endif
 
+#include "polydem/heap_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
 
@@ -34,6 +35,7 @@ long status_kib(const char* field) {
 
 int main(int argc, char** argv) {
   using namespace polydem;
+  use_returning_heap();  // as the polydem program does
   bench::StepSceneOptions so;
   so.side = argc > 1 ? std::atoi(argv[1]) : 20;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
