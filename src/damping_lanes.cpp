@@ -48,11 +48,15 @@ POLYDEM_LANES_TARGET void load_states(const ContactSchedule::GrainState* gs, con
   s = {r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]};
 }
 
+// Writes back the lanes of `m`: the free grains. A grain that is not free is never
+// written (as in the scalar code): contacts of one colour, on different threads, may
+// share it, and even an unchanged copy written back would be a data race.
 POLYDEM_LANES_TARGET void store_states(ContactSchedule::GrainState* gs, const std::uint32_t* g, const State8& s,
-                                       int count) {
+                                       __mmask8 m) {
   __m512d r[8] = {s.vx, s.vy, s.w, s.px, s.py, s.im, s.ii, s.pad};
   simd::transpose8(r);
-  for (int l = 0; l < count; ++l) _mm512_store_pd(reinterpret_cast<double*>(gs + g[l]), r[l]);
+  for (int l = 0; l < 8; ++l)
+    if ((m >> l) & 1u) _mm512_store_pd(reinterpret_cast<double*>(gs + g[l]), r[l]);
 }
 
 POLYDEM_LANES_TARGET __m512d neg(__m512d x) {  // -x: the sign flip of unary minus
@@ -158,14 +162,20 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
       history[p[l]].fn_visc = fn[l];
       history[p[l]].ft_visc = ft[l];
     }
-  store_states(gs, gi, a, count);
-  store_states(gs, gj, c, count);
+  store_states(gs, gi, a, valid & _mm512_cmp_pd_mask(a.im, z, _CMP_NEQ_UQ));
+  store_states(gs, gj, c, valid & _mm512_cmp_pd_mask(c.im, z, _CMP_NEQ_UQ));
 }
 
 #pragma GCC diagnostic pop
 
 }  // namespace
 #endif
+
+}  // namespace damping_lanes
+
+bool detail::damping_lanes_in_use() { return damping_lanes::available(); }
+
+namespace damping_lanes {
 
 bool available() {
 #if defined(__x86_64__) && defined(__GNUC__)

@@ -16,7 +16,7 @@ bool available();
 /// rates gamma_n[l], gamma_t[l]: what damp_contacts' per-contact code gives taking them
 /// one after the other, bit for bit (the same IEEE operations in every lane; `removed`
 /// is accumulated in contact order). The contacts must touch distinct free grains (one
-/// colour); grains that are not free may repeat (their states are never changed).
+/// colour); grains that are not free may repeat (they are read, never written).
 void sweep8(ContactSchedule::GrainState* gs, const std::uint32_t* p, const std::uint32_t* i, const std::uint32_t* j,
             const double* gamma_n, const double* gamma_t, const Vec2* point, const Vec2* normal,
             ContactHistory* history, int count, double dt, double inv_dt, double& removed);

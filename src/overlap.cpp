@@ -638,7 +638,7 @@ namespace {
 // inconsistent signs at a round-off tie, more than 8 vertices) goes to intersect_chains.
 // ---------------------------------------------------------------------------------------
 
-constexpr int kPairMax = 8;
+constexpr int kPairMax = overlap_rules::kTwoCrossingMaxVertices;
 
 struct PairMatrix {
   alignas(64) double db[kPairMax][kPairMax];

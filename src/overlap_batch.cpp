@@ -36,10 +36,12 @@ namespace polydem {
 namespace {
 
 constexpr int kLanes = 8;  // pairs per pass
-constexpr int kVerts = 8;  // vertex limit of the two-crossing path (kPairMax in overlap.cpp)
+constexpr int kVerts = overlap_rules::kTwoCrossingMaxVertices;  // as two_crossings in overlap.cpp
+static_assert(kVerts == 8, "a polygon's vertices are the eight lanes of one register");
 
 const bool g_cpu_batch = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd");
 const bool g_cpu_vbmi2 = g_cpu_batch && __builtin_cpu_supports("avx512vbmi2");
+bool g_use_vbmi2 = g_cpu_vbmi2;  // detail::set_overlap_batch_vbmi2
 
 // GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
 // intrinsics (-Wuninitialized false positive) and about the ABI of vector arguments of
@@ -60,6 +62,7 @@ static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 &
 struct Poly8 {
   __m512d x[kVerts], y[kVerts], ex[kVerts], ey[kVerts];  // relative to the pair's origin
   __mmask8 has[kVerts];                                   // lanes whose polygon has vertex i
+  __mmask8 nan;                                           // lanes with a NaN coordinate
   __m512d lo_x, hi_x, lo_y, hi_y;
 };
 
@@ -74,7 +77,8 @@ POLYDEM_BATCH_TARGET void load8(const double* const* src, const std::int64_t* co
     const __mmask8 mlo = static_cast<__mmask8>(k >= 4 ? 0xff : (1u << (2 * k)) - 1u);
     const __mmask8 mhi = static_cast<__mmask8>(k > 4 ? (1u << (2 * (k - 4))) - 1u : 0u);
     lo[l] = _mm512_maskz_loadu_pd(mlo, src[l]);
-    hi[l] = _mm512_maskz_loadu_pd(mhi, src[l] + 8);
+    // (The pointer to doubles 8.. is formed only where the polygon has them.)
+    hi[l] = k > 4 ? _mm512_maskz_loadu_pd(mhi, src[l] + 8) : _mm512_setzero_pd();
   }
   simd::transpose8(lo);  // lo[2i] = x of vertex i, lo[2i+1] = y (i < 4)
   simd::transpose8(hi);  // vertices 4..7
@@ -85,6 +89,9 @@ POLYDEM_BATCH_TARGET void load8(const double* const* src, const std::int64_t* co
     p.y[4 + i] = _mm512_sub_pd(hi[2 * i + 1], oy);
   }
   for (int i = 0; i < kVerts; ++i) p.has[i] = _mm512_cmpgt_epi64_mask(cnt, _mm512_set1_epi64(i));
+  // NaN: min/max would drop it from the box, in an order other than get512's.
+  p.nan = 0;
+  for (int i = 0; i < kVerts; ++i) p.nan |= _mm512_mask_cmp_pd_mask(p.has[i], p.x[i], p.y[i], _CMP_UNORD_Q);
   for (int i = 0; i < kVerts; ++i) {
     const __mmask8 next = (i + 1 < kVerts) ? p.has[i + 1] : __mmask8(0);
     const __m512d nx = (i + 1 < kVerts) ? _mm512_mask_blend_pd(next, p.x[0], p.x[i + 1]) : p.x[0];
@@ -172,12 +179,14 @@ POLYDEM_BATCH_TARGET G3v chain8(const Poly8& p, __m512i n, int nmax, __m512i fro
   return {tree8(la), tree8(lx), tree8(ly)};
 }
 
-// Per-lane element [q][lane] of an array laid out as rows of eight lanes.
-POLYDEM_BATCH_TARGET __m512d pick(const double* rows, __m512i q, __m512i lane) {
-  return _mm512_i64gather_pd(_mm512_add_epi64(_mm512_slli_epi64(q, 3), lane), rows, 8);
+// Per-lane element [q][lane] of an array laid out as rows of eight lanes, in the lanes
+// of `m` (others 0: their indices need not be in range and are not read).
+POLYDEM_BATCH_TARGET __m512d pick(const double* rows, __m512i q, __m512i lane, __mmask8 m) {
+  return _mm512_mask_i64gather_pd(_mm512_setzero_pd(), m, _mm512_add_epi64(_mm512_slli_epi64(q, 3), lane), rows, 8);
 }
 
-// Index of the lowest set bit (x != 0; 63 for x == 0, never used).
+// Index of the lowest set bit (x != 0; 63 for x == 0: such a lane is not live, and every
+// use of the result below is masked by `live`).
 POLYDEM_BATCH_TARGET __m512i lowest_bit(__m512i x) {
   const __m512i iso = _mm512_and_si512(x, _mm512_sub_epi64(_mm512_setzero_si512(), x));
   return _mm512_and_si512(_mm512_sub_epi64(_mm512_set1_epi64(63), _mm512_lzcnt_epi64(iso)), _mm512_set1_epi64(63));
@@ -195,7 +204,8 @@ struct SideBits {
 // bits: the entries are visited from bit 63 down to bit 0 and each shifts in one bit
 // (skipped entries shift in zeros). A sign bit equals "< 0" except for -0 and NaN: any
 // exact zero sends the lane to the scalar kernel (tiny == 0, which underflow can only
-// make more cautious), and NaN cannot occur for coordinates below 1e150 (`tame`).
+// make more cautious), and NaN cannot occur for finite coordinates below
+// kTameCoordinate (`tame`; lanes with a NaN coordinate are handed over before this).
 #define POLYDEM_SIDE_MATRIX8(NAME, TARGET, SHIFT_IN)                                                          \
   __attribute__((target(TARGET))) void NAME(const Poly8& A, const Poly8& B, int nmax, int mmax,               \
                                             double (*db)[kLanes], SideBits& out) {                            \
@@ -259,8 +269,11 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   load8(pb, nb, m, ox, oy, B);
 
   // Bounding boxes apart: no overlap (decided before anything else, as in two_crossings).
-  const __mmask8 apart = _mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
-                         _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ);
+  // A lane with a NaN coordinate goes to intersect_convex whole, before this test.
+  const __mmask8 odd = A.nan | B.nan;
+  const __mmask8 apart = static_cast<__mmask8>(
+      ~odd & (_mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
+              _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ)));
 
   // Side matrices (side_matrix8) and their violation bits, cleared where no entry exists.
   alignas(64) double db[kVerts * kVerts][kLanes];
@@ -270,7 +283,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     mmax = std::max(mmax, static_cast<int>(nb[l]));
   }
   SideBits sb;
-  (g_cpu_vbmi2 ? side_matrix8_vbmi2 : side_matrix8)(A, B, nmax, mmax, db, sb);
+  (g_use_vbmi2 ? side_matrix8_vbmi2 : side_matrix8)(A, B, nmax, mmax, db, sb);
   __m512i NB = sb.nb, NA = sb.na;
   const __m512d tiny = sb.tiny;
   // Bits of the entries that exist (k < m, i < n).
@@ -281,13 +294,13 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     exists = _mm512_mask_or_epi64(exists, B.has[k], exists, _mm512_slli_epi64(valid, static_cast<unsigned>(8 * k)));
   NB = _mm512_and_si512(NB, exists);
   NA = _mm512_and_si512(NA, exists);
-  const __m512d big = _mm512_set1_pd(1e150), nbig = _mm512_set1_pd(-1e150);
+  const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate), nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
   const __mmask8 tame = _mm512_cmp_pd_mask(A.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_x, big, _CMP_LT_OQ) &
                         _mm512_cmp_pd_mask(A.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_y, big, _CMP_LT_OQ) &
                         _mm512_cmp_pd_mask(B.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_x, big, _CMP_LT_OQ) &
                         _mm512_cmp_pd_mask(B.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_y, big, _CMP_LT_OQ);
   const __m512d z = _mm512_setzero_pd();
-  const __mmask8 zero = _mm512_cmp_pd_mask(tiny, z, _CMP_EQ_OQ) | static_cast<__mmask8>(~tame);
+  const __mmask8 zero = _mm512_cmp_pd_mask(tiny, z, _CMP_EQ_OQ) | static_cast<__mmask8>(~tame) | odd;
 
   // Crossing matrix xm (bit 8k + i: b's edge k crosses a's edge i), as in two_crossings.
   const __m512i byte = _mm512_set1_epi64(0xff);
@@ -329,28 +342,28 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     const __m512i k2 = _mm512_srli_epi64(ql, 3), i2 = _mm512_and_si512(ql, seven);
     const __m512i l1 = next_index(k1, m), l2 = next_index(k2, m), j2 = next_index(i2, n);
     const double* dbr = &db[0][0];
-    const __m512d d1 = pick(dbr, qe, lane);
-    const __m512d d1n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l1, 3), i1), lane);
-    const __m512d d2 = pick(dbr, ql, lane);
-    const __m512d d2n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l2, 3), i2), lane);
-    const __m512d t1 = _mm512_div_pd(d1, _mm512_sub_pd(d1, d1n));
-    const __m512d t2 = _mm512_div_pd(d2, _mm512_sub_pd(d2, d2n));
+    const __m512d d1 = pick(dbr, qe, lane, live);
+    const __m512d d1n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l1, 3), i1), lane, live);
+    const __m512d d2 = pick(dbr, ql, lane, live);
+    const __m512d d2n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l2, 3), i2), lane, live);
+    const __m512d t1 = _mm512_maskz_div_pd(live, d1, _mm512_sub_pd(d1, d1n));
+    const __m512d t2 = _mm512_maskz_div_pd(live, d2, _mm512_sub_pd(d2, d2n));
     // Per-lane vertex data straight from the [vertex][lane] registers' memory.
     const auto rows = [](const __m512d* v) { return reinterpret_cast<const double*>(v); };
-    const __m512d bxk1 = pick(rows(B.x), k1, lane), byk1 = pick(rows(B.y), k1, lane);
-    const __m512d bxk2 = pick(rows(B.x), k2, lane), byk2 = pick(rows(B.y), k2, lane);
-    const __m512d p1x = _mm512_add_pd(bxk1, _mm512_mul_pd(t1, pick(rows(B.ex), k1, lane)));
-    const __m512d p1y = _mm512_add_pd(byk1, _mm512_mul_pd(t1, pick(rows(B.ey), k1, lane)));
-    const __m512d p2x = _mm512_add_pd(bxk2, _mm512_mul_pd(t2, pick(rows(B.ex), k2, lane)));
-    const __m512d p2y = _mm512_add_pd(byk2, _mm512_mul_pd(t2, pick(rows(B.ey), k2, lane)));
+    const __m512d bxk1 = pick(rows(B.x), k1, lane, live), byk1 = pick(rows(B.y), k1, lane, live);
+    const __m512d bxk2 = pick(rows(B.x), k2, lane, live), byk2 = pick(rows(B.y), k2, lane, live);
+    const __m512d p1x = _mm512_add_pd(bxk1, _mm512_mul_pd(t1, pick(rows(B.ex), k1, lane, live)));
+    const __m512d p1y = _mm512_add_pd(byk1, _mm512_mul_pd(t1, pick(rows(B.ey), k1, lane, live)));
+    const __m512d p2x = _mm512_add_pd(bxk2, _mm512_mul_pd(t2, pick(rows(B.ex), k2, lane, live)));
+    const __m512d p2y = _mm512_add_pd(byk2, _mm512_mul_pd(t2, pick(rows(B.ey), k2, lane, live)));
 
     // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1 (Green's theorem).
-    const G3v g1 = piece8(p1x, p1y, pick(rows(B.x), l1, lane), pick(rows(B.y), l1, lane));
+    const G3v g1 = piece8(p1x, p1y, pick(rows(B.x), l1, lane, live), pick(rows(B.y), l1, lane, live));
     const G3v gb = chain8(B, m, mmax, k1, k2);
     const G3v g2 = piece8(bxk2, byk2, p2x, p2y);
-    const G3v g3 = piece8(p2x, p2y, pick(rows(A.x), j2, lane), pick(rows(A.y), j2, lane));
+    const G3v g3 = piece8(p2x, p2y, pick(rows(A.x), j2, lane, live), pick(rows(A.y), j2, lane, live));
     const G3v ga = chain8(A, n, nmax, i2, i1);
-    const G3v g4 = piece8(pick(rows(A.x), i1, lane), pick(rows(A.y), i1, lane), p1x, p1y);
+    const G3v g4 = piece8(pick(rows(A.x), i1, lane, live), pick(rows(A.y), i1, lane, live), p1x, p1y);
     const __m512d a2 = sum6(g1.a, gb.a, g2.a, g3.a, ga.a, g4.a);
     const __m512d cx = sum6(g1.x, gb.x, g2.x, g3.x, ga.x, g4.x);
     const __m512d cy = sum6(g1.y, gb.y, g2.y, g3.y, ga.y, g4.y);
@@ -372,9 +385,10 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
         s2, _mm512_mul_pd(_mm512_set1_pd(kContactLengthFloor * kContactLengthFloor), area), _CMP_GE_OQ);
     const __mmask8 done = live & real & static_cast<__mmask8>(~too_big) & long_chord;
     left |= static_cast<unsigned>(live & real & static_cast<__mmask8>(~done));
-    const __m512d inv3 = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_mul_pd(_mm512_set1_pd(3.0), a2));
-    const __m512d len = _mm512_sqrt_pd(s2);
-    const __m512d inv = _mm512_div_pd(_mm512_set1_pd(1.0), len);
+    // Divisions and the root only where the scalar code reaches them (no spurious flags).
+    const __m512d inv3 = _mm512_maskz_div_pd(done, _mm512_set1_pd(1.0), _mm512_mul_pd(_mm512_set1_pd(3.0), a2));
+    const __m512d len = _mm512_maskz_sqrt_pd(done, s2);
+    const __m512d inv = _mm512_maskz_div_pd(done, _mm512_set1_pd(1.0), len);
     const __m512d msx = _mm512_castsi512_pd(
         _mm512_xor_si512(_mm512_castpd_si512(sx), _mm512_set1_epi64(static_cast<std::int64_t>(0x8000000000000000ull))));
     // The results of lane l are row l of these 14 vectors in Overlap's field order
@@ -421,6 +435,16 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
 
 }  // namespace
 #endif
+
+namespace detail {
+void set_overlap_batch_vbmi2(bool allowed) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  g_use_vbmi2 = allowed && g_cpu_vbmi2;
+#else
+  (void)allowed;
+#endif
+}
+}  // namespace detail
 
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit) {
   std::size_t k = 0, settled = 0;

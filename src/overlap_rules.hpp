@@ -11,4 +11,12 @@ inline constexpr double kTouchAreaRel = 1e-13;
 // (times this) cannot happen; if round-off produced one, the general path decides.
 inline constexpr double kBoxSlack = 1.0 + 1e-12;
 
+// Largest vertex count of the two-crossing path (one polygon's vertices fit the eight
+// lanes of a register, the crossing matrix 64 bits); larger polygons take the general path.
+inline constexpr int kTwoCrossingMaxVertices = 8;
+
+// Coordinates (relative to the pair's origin) below this magnitude keep every side-matrix
+// product finite (|d| < 4e300), so no NaN can arise from finite inputs in the batch.
+inline constexpr double kTameCoordinate = 1e150;
+
 }  // namespace polydem::overlap_rules

@@ -198,7 +198,7 @@ void World::contacts_stage() {
     // to intersect_convex pair by pair), then the contact law pair by pair in key order.
     OverlapQuery query[kOverlapChunk];
     Overlap overlap[kOverlapChunk];
-    bool touching[kOverlapChunk];
+    bool overlapping[kOverlapChunk];
     std::size_t chunk_begin = end;
     for (std::size_t p = static_cast<std::size_t>(b) * kBlock; p < end; ++p) {
       const std::uint32_t i = PairList::first(pairs.key(p));
@@ -210,10 +210,10 @@ void World::contacts_stage() {
           const std::uint64_t key = pairs.key(p + c);
           query[c] = {grains.world(PairList::first(key)), grains.world(PairList::second(key))};
         }
-        intersect_convex_batch(std::span<const OverlapQuery>(query, n), overlap, touching);
+        intersect_convex_batch(std::span<const OverlapQuery>(query, n), overlap, overlapping);
       }
       const Overlap& ov = overlap[p - chunk_begin];
-      if (!touching[p - chunk_begin]) {
+      if (!overlapping[p - chunk_begin]) {
         // Separation ends the contact: its history dies with it (model.md §2).
         pairs.active[p] = 0;
         pairs.history[p] = ContactHistory{};

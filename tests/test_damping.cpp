@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #ifdef POLYDEM_HAVE_OPENMP
 #include <omp.h>
@@ -317,13 +318,18 @@ TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
   // (src/damping_lanes.cpp); the scalar per-contact code is the definition. One sweep of
   // each on copies of a settled dense packing must leave the same velocities, viscous
   // forces and per-block energy sums (bit for bit: the blocks are small enough for the
-  // order of the additions to show), here with fixed grains touching each other (no
-  // free grain: the contact is skipped), fixed grains shared by several contacts of a
-  // pass, and pairs with and without normal damping. Then whole runs must agree.
+  // order of the additions to show), here with fixed grains shared by several contacts
+  // of a pass and pairs with and without normal damping. Then whole runs must agree.
+  if (!detail::damping_lanes_in_use()) {
+    ::testing::Test::RecordProperty("damping_lanes", "not on this CPU: not checked");
+    GTEST_SKIP() << "no AVX-512F: the eight-lane sweep does not run here";
+  }
   for (bool mixed : {false, true}) {
     std::vector<Material> mats;
     World w = dense_world(mixed, &mats);
     w.run(10);
+    // Pairs the sweep does not touch (not in contact) must keep what they held: NaN here.
+    for (ContactHistory& h : w.pairs.history) h.fn_visc = h.ft_visc = std::numeric_limits<double>::quiet_NaN();
     const PairTable table(mats);
     const auto sweep = [&](bool lanes, Grains& g, PairList& pl, ContactSchedule& sc) {
       detail::set_damping_lanes(lanes);
@@ -355,6 +361,7 @@ TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
       damped += (p0.active[p] && p0.history[p].fn_visc != 0.0) ? 1 : 0;
     }
     EXPECT_GT(damped, 1000u);
+
     if (mixed) EXPECT_GT(zero_normal, 50u) << "pairs without normal damping are exercised";
 
     const auto run = [mixed](bool lanes) {

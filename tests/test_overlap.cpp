@@ -484,9 +484,12 @@ TEST(Overlap, SimdLevelsBitIdentical) {
 TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
   // intersect_convex_batch runs eight pairs per pass on AVX-512 and must give, pair for
   // pair, the bits of intersect_convex: every vertex count 3..12 (the batch hands > 8 and
-  // < 3 to the scalar kernel), near-degenerate cases (exact zeros, touching, ties), all
-  // tail lengths (batches of 1..17 pairs) and every SIMD cap (below AVX-512 the batch is
-  // the plain loop). Fails on any lane mix-up, a wrong transpose or a reordered sum.
+  // < 3 to the scalar kernel), near-degenerate cases (exact zeros, touching, ties),
+  // inputs with NaN, infinity, coordinates beyond the lanes' range and signed zeros,
+  // every tail length of a pass (batches of 1..17 pairs), both side-matrix variants
+  // (with and without VBMI2) and every SIMD cap (below AVX-512 the batch is the plain
+  // loop). Fails on any lane mix-up, a wrong transpose, a reordered sum or a field left
+  // unwritten (the outputs are poisoned, hit with both values).
   auto cases = dispatch_cases();
   SplitMix64 rng{4242};
   for (int it = 0; it < 3000; ++it) {  // shallow, step-like overlaps: mostly two crossings
@@ -498,44 +501,80 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
   const Poly tiny = {{0, 0}, {1, 0}};  // too few vertices: rejected by both
   cases.emplace_back(tiny, rect(0, 0, 1, 1));
   cases.emplace_back(rect(0, 0, 1, 1), tiny);
+  // Non-finite and extreme inputs, each overlapping and apart, NaN at vertex 0 and at a
+  // middle vertex (where a min/max reduction would drop it from the box).
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const Poly sq = rect(0, 0, 1, 1), near = rect(0.5, 0.25, 1.5, 1.25), far = rect(3, 3, 4, 4);
+  for (double bad : {nan, -nan, inf, -inf, 1e200, -1e200, 1e151}) {
+    for (int at : {0, 2}) {
+      Poly p = sq;
+      p[at].x = bad;
+      cases.emplace_back(p, near);
+      cases.emplace_back(near, p);
+      cases.emplace_back(p, far);
+      Poly q = near;
+      q[at].y = bad;
+      cases.emplace_back(sq, q);
+    }
+  }
+  cases.emplace_back(rect(-0.0, -0.0, 1, 1), rect(0.5, -0.0, 1.5, 1));
+  cases.emplace_back(rect(-0.0, 0.0, 1, 1), rect(-0.5, -0.0, 0.5, 0.5));
   std::vector<Overlap> ref(cases.size());
   std::vector<char> hit(cases.size());
-  std::size_t hits = 0;
-  for (std::size_t c = 0; c < cases.size(); ++c) {
-    hit[c] = intersect_convex(cases[c].first, cases[c].second, ref[c]);
-    hits += hit[c] ? 1 : 0;
-  }
-  ASSERT_GT(hits, cases.size() / 3);  // the cases exercise overlaps, not only rejections
+  std::vector<std::size_t> chunks;
+  for (std::size_t k = 1; k <= 17; ++k) chunks.push_back(k);
+  chunks.push_back(cases.size());
   const int best = detail::overlap_simd_level();
   for (int level = 0; level <= best; ++level) {
+    // The reference at the same SIMD level: the levels agree bit for bit on finite
+    // input (SimdLevelsBitIdentical), not on the NaN that NaN input propagates.
     detail::set_overlap_simd_limit(level);
-    std::size_t settled = 0;
-    for (std::size_t chunk : {std::size_t(1), std::size_t(5), std::size_t(8), std::size_t(13), std::size_t(17),
-                              cases.size()}) {
-      for (std::size_t s = 0; s < cases.size(); s += chunk) {
-        const std::size_t e = std::min(cases.size(), s + chunk);
-        std::vector<OverlapQuery> q;
-        for (std::size_t c = s; c < e; ++c) q.push_back({cases[c].first, cases[c].second});
-        std::vector<Overlap> out(q.size());
-        std::unique_ptr<bool[]> h(new bool[q.size()]);
-        // Poison the outputs: the batch must write every field of every pair.
-        for (Overlap& o : out) o.area = o.depth = o.length = std::numeric_limits<double>::quiet_NaN();
-        settled += intersect_convex_batch(q, out.data(), h.get());
-        for (std::size_t c = s; c < e; ++c) {
-          ASSERT_EQ(h[c - s], static_cast<bool>(hit[c])) << "level " << level << " chunk " << chunk << " case " << c;
-          ASSERT_TRUE(same_bits(out[c - s], ref[c])) << "level " << level << " chunk " << chunk << " case " << c;
+    std::size_t hits = 0;
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      hit[c] = intersect_convex(cases[c].first, cases[c].second, ref[c]);
+      hits += hit[c] ? 1 : 0;
+    }
+    ASSERT_GT(hits, cases.size() / 3);  // the cases exercise overlaps, not only rejections
+    for (bool vbmi2 : {true, false}) {
+      detail::set_overlap_batch_vbmi2(vbmi2);
+      std::size_t settled = 0;
+      for (std::size_t chunk : chunks) {
+        for (std::size_t s = 0; s < cases.size(); s += chunk) {
+          const std::size_t e = std::min(cases.size(), s + chunk);
+          std::vector<OverlapQuery> q;
+          for (std::size_t c = s; c < e; ++c) q.push_back({cases[c].first, cases[c].second});
+          for (bool poison_hit : {false, true}) {
+            std::vector<Overlap> out(q.size());
+            std::unique_ptr<bool[]> h(new bool[q.size()]);
+            for (std::size_t k = 0; k < q.size(); ++k) {
+              h[k] = poison_hit;
+              Overlap& o = out[k];
+              o.area = o.centroid.x = o.centroid.y = o.p1.x = o.p1.y = o.p2.x = o.p2.y = o.normal.x = o.normal.y =
+                  o.length = o.depth = o.chord.x = o.chord.y = nan;
+              o.crossings = -7;
+            }
+            settled += intersect_convex_batch(q, out.data(), h.get());
+            for (std::size_t c = s; c < e; ++c) {
+              ASSERT_EQ(h[c - s], static_cast<bool>(hit[c]))
+                  << "level " << level << " vbmi2 " << vbmi2 << " chunk " << chunk << " case " << c;
+              ASSERT_TRUE(same_bits(out[c - s], ref[c]))
+                  << "level " << level << " vbmi2 " << vbmi2 << " chunk " << chunk << " case " << c;
+            }
+          }
         }
       }
+      // The vector lanes, not the scalar hand-over, must settle most pairs (36 passes over
+      // the cases, about half of them two-crossing or apart); none below AVX-512.
+      if (level == 2)
+        EXPECT_GT(settled, 2 * chunks.size() * cases.size() / 2) << "lanes settled " << settled;
+      else
+        EXPECT_EQ(settled, 0u);
+      ::testing::Test::RecordProperty(
+          "batch_lanes_settled_level" + std::to_string(level) + (vbmi2 ? "_vbmi2" : "_plain"), std::to_string(settled));
     }
-    // The vector lanes, not the scalar hand-over, must settle most pairs (six passes over
-    // the cases, about half of them two-crossing or apart); none below AVX-512.
-    if (level == 2)
-      EXPECT_GT(settled, 6 * cases.size() / 2) << "lanes settled " << settled;
-    else
-      EXPECT_EQ(settled, 0u);
-    ::testing::Test::RecordProperty("batch_lanes_settled_level" + std::to_string(level), std::to_string(settled));
   }
   detail::set_overlap_simd_limit(-1);
+  detail::set_overlap_batch_vbmi2(true);
 }
 
 TEST(Overlap, TwoCrossingCasesAgreeWithReference) {

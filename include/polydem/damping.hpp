@@ -94,6 +94,8 @@ namespace detail {
 /// Testing hook: with false, damp_contacts sweeps every contact by the scalar code even
 /// where the eight-lane AVX-512 sweep could run (both give the same bits; tested).
 void set_damping_lanes(bool enabled);
+/// Whether damp_contacts uses the eight-lane sweep now (AVX-512F present and allowed).
+bool damping_lanes_in_use();
 }  // namespace detail
 
 }  // namespace polydem

@@ -87,6 +87,10 @@ namespace detail {
 void set_overlap_simd_limit(int level);
 /// SIMD level in use (after the cap).
 int overlap_simd_level();
+/// Testing hook: with false, intersect_convex_batch forms its side matrices with plain
+/// AVX-512F instructions even where VBMI2's double shift is there (same bits; tested).
+/// Not thread-safe: call only while no kernel runs.
+void set_overlap_batch_vbmi2(bool allowed);
 }  // namespace detail
 
 }  // namespace polydem
