@@ -135,6 +135,11 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
       std::uint32_t pp[8], ii[8], jj[8];
       double gn[8], gt[8];
       int count = 0;
+      const auto pass = [&] {
+        damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
+                              pairs.history.data(), count, dt, inv_dt, removed);
+        count = 0;
+      };
       for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
         const std::uint32_t p = sc.order[s];
         if (!pairs.active[p]) continue;
@@ -144,15 +149,9 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
         const ContactParams& cp = table(g.material[ii[count]], g.material[jj[count]]);
         gn[count] = cp.gamma_n;
         gt[count] = cp.gamma_t;
-        if (++count == 8) {
-          damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
-                                pairs.history.data(), count, dt, inv_dt, removed);
-          count = 0;
-        }
+        if (++count == 8) pass();
       }
-      if (count > 0)
-        damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
-                              pairs.history.data(), count, dt, inv_dt, removed);
+      if (count > 0) pass();
       block_sum[b] = removed;
       return;
     }

@@ -7,7 +7,7 @@
 
 #include <atomic>
 
-#include "simd_transpose.hpp"
+#include "simd_lanes.hpp"
 
 namespace polydem {
 
@@ -59,11 +59,6 @@ POLYDEM_LANES_TARGET void store_states(ContactSchedule::GrainState* gs, const st
     if ((m >> l) & 1u) _mm512_store_pd(reinterpret_cast<double*>(gs + g[l]), r[l]);
 }
 
-POLYDEM_LANES_TARGET __m512d neg(__m512d x) {  // -x: the sign flip of unary minus
-  return _mm512_castsi512_pd(
-      _mm512_xor_si512(_mm512_castpd_si512(x), _mm512_set1_epi64(static_cast<std::int64_t>(0x8000000000000000ull))));
-}
-
 POLYDEM_LANES_TARGET __m512d cross8(__m512d ax, __m512d ay, __m512d bx, __m512d by) {
   return _mm512_sub_pd(_mm512_mul_pd(ax, by), _mm512_mul_pd(ay, bx));
 }
@@ -78,7 +73,7 @@ POLYDEM_LANES_TARGET __m512d impulse8(State8& a, State8& c, __m512d ex, __m512d 
                                   _mm512_mul_pd(_mm512_sub_pd(a.vy, c.vy), ey)),
                     _mm512_mul_pd(a.w, ai)),
       _mm512_mul_pd(c.w, aj));
-  const __m512d J = _mm512_mul_pd(neg(kk), us);
+  const __m512d J = _mm512_mul_pd(simd::negate(kk), us);
   const __m512d u = _mm512_mul_pd(us, inv_dt);
   const __m512d t = _mm512_add_pd(_mm512_mul_pd(J, u),
                                   _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), J), J), w));
@@ -131,7 +126,7 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
   const __m512d lix = _mm512_sub_pd(px, a.px), liy = _mm512_sub_pd(py, a.py);
   const __m512d ljx = _mm512_sub_pd(px, c.px), ljy = _mm512_sub_pd(py, c.py);
   const __m512d nrx = _mm512_load_pd(nx), nry = _mm512_load_pd(ny);
-  const __m512d tx = neg(nry), ty = nrx;  // perp(n)
+  const __m512d tx = simd::negate(nry), ty = nrx;  // perp(n)
   const __m512d ain = cross8(lix, liy, nrx, nry), ajn = cross8(ljx, ljy, nrx, nry);
   const __m512d ait = cross8(lix, liy, tx, ty), ajt = cross8(ljx, ljy, tx, ty);
   const __m512d wn = _mm512_add_pd(_mm512_add_pd(inv_sum, _mm512_mul_pd(_mm512_mul_pd(ain, ain), a.ii)),

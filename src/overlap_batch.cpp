@@ -28,7 +28,7 @@
 #endif
 
 #include "overlap_rules.hpp"
-#include "simd_transpose.hpp"
+#include "simd_lanes.hpp"
 
 namespace polydem {
 
@@ -389,8 +389,6 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     const __m512d inv3 = _mm512_maskz_div_pd(done, _mm512_set1_pd(1.0), _mm512_mul_pd(_mm512_set1_pd(3.0), a2));
     const __m512d len = _mm512_maskz_sqrt_pd(done, s2);
     const __m512d inv = _mm512_maskz_div_pd(done, _mm512_set1_pd(1.0), len);
-    const __m512d msx = _mm512_castsi512_pd(
-        _mm512_xor_si512(_mm512_castpd_si512(sx), _mm512_set1_epi64(static_cast<std::int64_t>(0x8000000000000000ull))));
     // The results of lane l are row l of these 14 vectors in Overlap's field order
     // (crossings = 2 as a 64-bit integer, covering its padding): two transposes give
     // each lane's Overlap as 64 + 48 contiguous bytes.
@@ -402,7 +400,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
                        _mm512_add_pd(ox, p2x),
                        _mm512_add_pd(oy, p2y),
                        _mm512_mul_pd(sy, inv),
-                       _mm512_mul_pd(msx, inv),
+                       _mm512_mul_pd(simd::negate(sx), inv),
                        len,
                        _mm512_castsi512_pd(_mm512_set1_epi64(2)),
                        _mm512_mul_pd(area, inv),
@@ -455,12 +453,11 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
     OverlapQuery lanes[kLanes];
     Overlap* lane_out[kLanes];
     bool* lane_hit[kLanes];
-    std::size_t where[kLanes];
     int filled = 0;
     const auto flush = [&] {
       const unsigned left = batch8(lanes, lane_out, lane_hit);
       for (int l = 0; l < filled; ++l) {
-        const std::size_t p = where[l];
+        const std::size_t p = static_cast<std::size_t>(lane_out[l] - out);
         if ((left >> l) & 1u)
           hit[p] = intersect_convex(q[p].a, q[p].b, out[p]);
         else
@@ -476,8 +473,7 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
       }
       lanes[filled] = q[k];
       lane_out[filled] = out + k;
-      lane_hit[filled] = hit + k;
-      where[filled++] = k;
+      lane_hit[filled++] = hit + k;
       if (filled == kLanes) flush();
     }
     if (filled > 0) {

@@ -199,48 +199,44 @@ void World::contacts_stage() {
     OverlapQuery query[kOverlapChunk];
     Overlap overlap[kOverlapChunk];
     bool overlapping[kOverlapChunk];
-    std::size_t chunk_begin = end;
-    for (std::size_t p = static_cast<std::size_t>(b) * kBlock; p < end; ++p) {
-      const std::uint32_t i = PairList::first(pairs.key(p));
-      const std::uint32_t j = PairList::second(pairs.key(p));
-      if (p >= chunk_begin + kOverlapChunk || p < chunk_begin) {
-        chunk_begin = p;
-        const std::size_t n = std::min(kOverlapChunk, end - p);
-        for (std::size_t c = 0; c < n; ++c) {
-          const std::uint64_t key = pairs.key(p + c);
-          query[c] = {grains.world(PairList::first(key)), grains.world(PairList::second(key))};
+    for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
+      const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
+      for (std::size_t p = c0; p < c1; ++p)
+        query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
+      intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);
+      for (std::size_t p = c0; p < c1; ++p) {
+        const std::uint32_t i = PairList::first(pairs.key(p));
+        const std::uint32_t j = PairList::second(pairs.key(p));
+        const Overlap& ov = overlap[p - c0];
+        if (!overlapping[p - c0]) {
+          // Separation ends the contact: its history dies with it (model.md §2).
+          pairs.active[p] = 0;
+          pairs.history[p] = ContactHistory{};
+          continue;
         }
-        intersect_convex_batch(std::span<const OverlapQuery>(query, n), overlap, overlapping);
+        // Eq. (3): relative velocity of the two material points at the overlap centroid;
+        // branch vectors point from each centre of mass to that point.
+        const Vec2 li = ov.centroid - grains.position(i);
+        const Vec2 lj = ov.centroid - grains.position(j);
+        const Vec2 vi = grains.velocity(i, dt) + cross(grains.spin(i, dt), li);
+        const Vec2 vj = grains.velocity(j, dt) + cross(grains.spin(j, dt), lj);
+        ContactInput in;
+        in.overlap = &ov;
+        in.rel_velocity = vi - vj;
+        in.dt = dt;
+        ContactResult res;
+        law.compute(in, pair_params(i, j), pairs.history[p], res);
+        pairs.active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
+        pairs.force[p] = res.force;
+        pairs.point[p] = ov.centroid;
+        pairs.normal[p] = ov.normal;
+        s.en += res.energy_normal;
+        s.et += res.energy_tangential;
+        s.fric += res.friction_loss;
+        if (ov.depth > frac * std::min(grains.radius[i], grains.radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
+          bad_overlap_[b] = static_cast<std::uint32_t>(p);
+        if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
       }
-      const Overlap& ov = overlap[p - chunk_begin];
-      if (!overlapping[p - chunk_begin]) {
-        // Separation ends the contact: its history dies with it (model.md §2).
-        pairs.active[p] = 0;
-        pairs.history[p] = ContactHistory{};
-        continue;
-      }
-      // Eq. (3): relative velocity of the two material points at the overlap centroid;
-      // branch vectors point from each centre of mass to that point.
-      const Vec2 li = ov.centroid - grains.position(i);
-      const Vec2 lj = ov.centroid - grains.position(j);
-      const Vec2 vi = grains.velocity(i, dt) + cross(grains.spin(i, dt), li);
-      const Vec2 vj = grains.velocity(j, dt) + cross(grains.spin(j, dt), lj);
-      ContactInput in;
-      in.overlap = &ov;
-      in.rel_velocity = vi - vj;
-      in.dt = dt;
-      ContactResult res;
-      law.compute(in, pair_params(i, j), pairs.history[p], res);
-      pairs.active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
-      pairs.force[p] = res.force;
-      pairs.point[p] = ov.centroid;
-      pairs.normal[p] = ov.normal;
-      s.en += res.energy_normal;
-      s.et += res.energy_tangential;
-      s.fric += res.friction_loss;
-      if (ov.depth > frac * std::min(grains.radius[i], grains.radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
-        bad_overlap_[b] = static_cast<std::uint32_t>(p);
-      if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
     }
     blocks_[b] = s;
   });

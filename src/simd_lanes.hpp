@@ -1,8 +1,11 @@
 #pragma once
-// 8x8 transpose of doubles in AVX-512 registers, shared by the eight-lane kernels
-// (overlap_batch.cpp, damping_lanes.cpp): rows in, columns out, exact (permutes only).
+// AVX-512 helpers shared by the eight-lane kernels (overlap_batch.cpp, damping_lanes.cpp):
+// the 8x8 transpose of doubles (rows in, columns out, permutes only) and the exact
+// negation of the scalar code's unary minus.
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
+
+#include <cstdint>
 
 namespace polydem::simd {
 
@@ -30,6 +33,12 @@ __attribute__((target("avx512f"), always_inline)) inline void transpose8(__m512d
     r[e] = _mm512_permutex2var_pd(b[e], lo3, b[4 + e]);
     r[4 + e] = _mm512_permutex2var_pd(b[e], hi3, b[4 + e]);
   }
+}
+
+// -x as C++'s unary minus computes it: a flip of the sign bit (0 - x differs at x = +0).
+__attribute__((target("avx512f"), always_inline)) inline __m512d negate(__m512d x) {
+  return _mm512_castsi512_pd(
+      _mm512_xor_si512(_mm512_castpd_si512(x), _mm512_set1_epi64(static_cast<std::int64_t>(0x8000000000000000ull))));
 }
 
 }  // namespace polydem::simd
