@@ -372,6 +372,36 @@ TEST(Overlap, RejectsDisjointAndOversized) {
   EXPECT_TRUE(finite(o));
 }
 
+namespace {
+// The fast path's result f against the reference (robust) path's r for the same pair:
+// area, centroid, crossings, contact line and chord.
+void expect_matches_reference(const Overlap& f, const Overlap& r) {
+  EXPECT_NEAR(f.area, r.area, 1e-13);
+  const double ctol = 1e-11 + 1e-14 / f.area;
+  EXPECT_NEAR(f.centroid.x, r.centroid.x, ctol);
+  EXPECT_NEAR(f.centroid.y, r.centroid.y, ctol);
+  EXPECT_EQ(f.crossings, r.crossings);
+  EXPECT_NEAR(f.depth, r.depth, 1e-10);
+  EXPECT_NEAR(f.normal.x, r.normal.x, 1e-9);
+  EXPECT_NEAR(f.normal.y, r.normal.y, 1e-9);
+  EXPECT_NEAR(norm(f.p1 - r.p1), 0.0, 1e-9);
+  EXPECT_NEAR(norm(f.p2 - r.p2), 0.0, 1e-9);
+  EXPECT_NEAR(norm(f.chord - r.chord), 0.0, 1e-9);
+}
+
+// ... and against the independent slow clip of a by b: area and centroid.
+void expect_agrees_with_reference(const Poly& a, const Poly& b, const Overlap& f, const Overlap& r) {
+  const Poly ref = slow_clip(a, b);
+  ASSERT_GE(ref.size(), 3u);
+  EXPECT_NEAR(f.area, polygon_area(ref), 1e-12);
+  const Vec2 rc = polygon_centroid(ref);
+  const double clip_tol = 1e-9 + 1e-13 / f.area;  // the clip's own sliver round-off
+  EXPECT_NEAR(f.centroid.x, rc.x, clip_tol);
+  EXPECT_NEAR(f.centroid.y, rc.y, clip_tol);
+  expect_matches_reference(f, r);
+}
+}  // namespace
+
 TEST(Overlap, FastPathAgreesWithReference) {
   // Random pairs plus a sweep of near-degenerate ones: the topology-based fast path and
   // the topology-free reference (robust) path must agree.
@@ -394,16 +424,7 @@ TEST(Overlap, FastPathAgreesWithReference) {
     const bool hf = intersect_convex(a, b, f), hr = intersect_convex_reference(a, b, r);
     ASSERT_EQ(hf, hr);
     if (!hf) continue;
-    EXPECT_NEAR(f.area, r.area, 1e-13);
-    const double ctol = 1e-11 + 1e-14 / f.area;
-    EXPECT_NEAR(f.centroid.x, r.centroid.x, ctol);
-    EXPECT_NEAR(f.centroid.y, r.centroid.y, ctol);
-    EXPECT_EQ(f.crossings, r.crossings);
-    EXPECT_NEAR(f.depth, r.depth, 1e-10);
-    EXPECT_NEAR(f.normal.x, r.normal.x, 1e-9);
-    EXPECT_NEAR(f.normal.y, r.normal.y, 1e-9);
-    EXPECT_NEAR(norm(f.p1 - r.p1), 0.0, 1e-9);
-    EXPECT_NEAR(norm(f.p2 - r.p2), 0.0, 1e-9);
+    expect_matches_reference(f, r);
   }
 }
 
@@ -591,20 +612,8 @@ TEST(Overlap, TwoCrossingCasesAgreeWithReference) {
     const bool hf = intersect_convex(a, b, f), hr = intersect_convex_reference(a, b, r);
     ASSERT_EQ(hf, hr) << it;
     if (!hf) continue;
-    const Poly ref = slow_clip(a, b);
-    ASSERT_GE(ref.size(), 3u);
-    EXPECT_NEAR(f.area, polygon_area(ref), 1e-12) << it;
-    EXPECT_NEAR(f.area, r.area, 1e-13) << it;
-    const double ctol = 1e-11 + 1e-14 / f.area;
-    EXPECT_NEAR(f.centroid.x, r.centroid.x, ctol) << it;
-    EXPECT_NEAR(f.centroid.y, r.centroid.y, ctol) << it;
-    ASSERT_EQ(f.crossings, r.crossings) << it;
-    EXPECT_NEAR(f.depth, r.depth, 1e-10) << it;
-    EXPECT_NEAR(f.normal.x, r.normal.x, 1e-9) << it;
-    EXPECT_NEAR(f.normal.y, r.normal.y, 1e-9) << it;
-    EXPECT_NEAR(norm(f.p1 - r.p1), 0.0, 1e-9) << it;
-    EXPECT_NEAR(norm(f.p2 - r.p2), 0.0, 1e-9) << it;
-    EXPECT_NEAR(norm(f.chord - r.chord), 0.0, 1e-9) << it;
+    SCOPED_TRACE(it);
+    expect_agrees_with_reference(a, b, f, r);
     if (f.crossings != 2) continue;
     ++two;
     // Count the corner cuts: the overlap has no vertex of b / of a.
@@ -617,4 +626,89 @@ TEST(Overlap, TwoCrossingCasesAgreeWithReference) {
   EXPECT_GT(two, 5000);
   EXPECT_GT(b_edge_only, 50);
   EXPECT_GT(a_edge_only, 50);
+}
+
+TEST(Overlap, CrossingStripsClosedForm) {
+  // Two strips crossing like a plus sign: the overlap is their common rectangle, its
+  // boundary crosses four times and every chain of either polygon lies on one edge
+  // (chains with no vertex, twice on each polygon). Dyadic coordinates: exact results.
+  const Poly a = rect(-2, -0.5, 2, 0.5);
+  for (double dx : {0.0, 0.25, -0.75}) {
+    const Poly b = rect(-0.5 + dx, -2, 0.25 + dx, 2);
+    Overlap o;
+    ASSERT_TRUE(intersect_convex(a, b, o));
+    EXPECT_EQ(o.crossings, 4);
+    EXPECT_EQ(o.area, 0.75);
+    EXPECT_EQ(o.centroid.x, dx - 0.125);
+    EXPECT_EQ(o.centroid.y, 0.0);
+    // b's two chains are opposite unit segments: the chord sum vanishes, so the contact
+    // line is the floor length through the centroid (docs/geometry.md, short chords).
+    EXPECT_EQ(norm(o.chord), 0.0);
+    EXPECT_NEAR(o.length, kContactLengthFloor * std::sqrt(0.75), 1e-15);
+    EXPECT_NEAR(o.depth, o.area / o.length, 1e-15);
+    EXPECT_TRUE(finite(o));
+  }
+}
+
+TEST(Overlap, FourCrossingCasesAgreeWithReference) {
+  // Deep overlaps of polygons of 3..8 vertices (the range of the two-crossing path, which
+  // hands these to the chain assembly): where the boundaries cross four times, the fast
+  // path must give the slow clip's area and centroid and the reference path's centroid,
+  // chord and contact line. Both orders of the crossings along b (b's vertex 0 inside a
+  // or not) and chains without a vertex occur.
+  SplitMix64 rng{4444};
+  int four = 0, b_start_inside = 0, b_start_outside = 0, vertexless_chain = 0, every_chain_with_vertex = 0;
+  for (int it = 0; it < 40000; ++it) {
+    const Poly a = random_convex(rng, {rng.range(-10, 10), rng.range(-10, 10)}, 3 + it % 6);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.0, 0.8);
+    const Poly b = random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, 3 + (it / 6) % 6);
+    Overlap f, r;
+    const bool hf = intersect_convex(a, b, f), hr = intersect_convex_reference(a, b, r);
+    ASSERT_EQ(hf, hr) << it;
+    if (!hf || f.crossings != 4) continue;
+    ++four;
+    SCOPED_TRACE(it);
+    expect_agrees_with_reference(a, b, f, r);
+    (inside(a, b[0], 0.0) ? b_start_inside : b_start_outside) += 1;
+    // A chain without a vertex: fewer of the polygons' vertices inside the other than
+    // four chains with at least one vertex each would have.
+    int nb = 0, na = 0;
+    for (auto v : b) nb += inside(a, v, 0.0);
+    for (auto v : a) na += inside(b, v, 0.0);
+    vertexless_chain += (nb < 2 || na < 2);
+    every_chain_with_vertex += (nb >= 2 && na >= 2);
+  }
+  // (This seed gives 2421 cases: 304 / 2117 by b's vertex 0, 2384 / 37 by the chains.)
+  EXPECT_GT(four, 1500);
+  EXPECT_GT(b_start_inside, 150);
+  EXPECT_GT(b_start_outside, 1000);
+  EXPECT_GT(vertexless_chain, 1000);
+  EXPECT_GT(every_chain_with_vertex, 15);
+  ::testing::Test::RecordProperty("four_crossing_cases", std::to_string(four));
+}
+
+TEST(Overlap, FourCrossingsCuttingCornersClosedForm) {
+  // A band along the anti-diagonal whose long edges cut off the square's corners at
+  // vertex 0 (-1, -1) and vertex 2 (1, 1): four crossings, two of them on each long edge
+  // of the band, and at vertex 0 the crossing edges' indices wrap (b enters a through
+  // a's edge 3 and leaves through a's edge 0). Both polygons as a and as b, every
+  // starting vertex of the band. Overlap: the square minus two right triangles with legs
+  // 2 - sqrt(2): area 4 sqrt(2) - 2, centroid 0.
+  const Poly a = rect(-1, -1, 1, 1);
+  const Vec2 u = Vec2{1, -1} / std::sqrt(2.0), v = Vec2{1, 1} / std::sqrt(2.0);
+  const Poly band = {-3.0 * u - v, 3.0 * u - v, 3.0 * u + v, -3.0 * u + v};
+  for (int rot = 0; rot < 4; ++rot) {
+    // Rotating the band's vertex list changes which of its edges comes first.
+    Poly b(band.begin() + rot, band.end());
+    b.insert(b.end(), band.begin(), band.begin() + rot);
+    for (const auto& [p, q] : {std::pair{a, b}, std::pair{b, a}}) {
+      Overlap o;
+      ASSERT_TRUE(intersect_convex(p, q, o)) << rot;
+      EXPECT_EQ(o.crossings, 4) << rot;
+      EXPECT_NEAR(o.area, 4.0 * std::sqrt(2.0) - 2.0, 1e-14) << rot;
+      EXPECT_NEAR(o.centroid.x, 0.0, 1e-14) << rot;
+      EXPECT_NEAR(o.centroid.y, 0.0, 1e-14) << rot;
+      EXPECT_NEAR(norm(o.chord), 0.0, 1e-14) << rot;  // b's two chains: opposite, equal
+    }
+  }
 }
