@@ -5,6 +5,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstdint>
 #include <memory>
 #include <numbers>
@@ -75,6 +77,47 @@ double sh_area_centroid(const Hex& a, const Hex& b, Vec2& cen) {
   return polydem::polygon_area(std::span<const Vec2>(in, cnt));
 }
 
+// The same clip written for speed: no modulo in the loops (each edge from the previous
+// vertex to the current one), each side value computed once, area and centroid in one
+// shoelace pass. A second, stronger baseline: the plain version above spends much of
+// its time in integer divisions.
+double sh_area_centroid_tuned(const Hex& a, const Hex& b, Vec2& cen) {
+  Vec2 buf0[16], buf1[16];  // a hexagon clipped by six half-planes has at most 12 vertices
+  int cnt = 6;
+  for (int i = 0; i < 6; ++i) buf0[i] = a[i];
+  Vec2* in = buf0;
+  Vec2* outp = buf1;
+  for (int k = 0; k < 6 && cnt > 0; ++k) {
+    const Vec2 q = b[k], e = b[k == 5 ? 0 : k + 1] - q;
+    int oc = 0;
+    Vec2 p0 = in[cnt - 1];
+    double d0 = polydem::cross(e, p0 - q);
+    for (int i = 0; i < cnt; ++i) {
+      const Vec2 p1 = in[i];
+      const double d1 = polydem::cross(e, p1 - q);
+      if ((d0 >= 0.0) != (d1 >= 0.0)) outp[oc++] = p0 + (p1 - p0) * (d0 / (d0 - d1));
+      if (d1 >= 0.0) outp[oc++] = p1;
+      p0 = p1;
+      d0 = d1;
+    }
+    std::swap(in, outp);
+    cnt = oc;
+  }
+  if (cnt < 3) return 0.0;
+  double a2 = 0.0, cx = 0.0, cy = 0.0;
+  Vec2 u = in[cnt - 1];
+  for (int i = 0; i < cnt; ++i) {
+    const Vec2 v = in[i];
+    const double c = polydem::cross(u, v);
+    a2 += c;
+    cx += (u.x + v.x) * c;
+    cy += (u.y + v.y) * c;
+    u = v;
+  }
+  cen = Vec2{cx, cy} / (3.0 * a2);
+  return 0.5 * a2;
+}
+
 struct Pairs {
   std::vector<Hex> a, b;
   std::vector<BPoly> ba, bb;
@@ -97,7 +140,13 @@ const Pairs& pairs() {
       const double dist = 0.2 + 1.2 * r.uniform();
       const Hex b = random_hexagon(r, {dist * std::cos(ang), dist * std::sin(ang)});
       Vec2 c;
-      if (sh_area_centroid(a, b, c) <= 1e-6) continue;  // keep overlapping pairs only
+      const double area = sh_area_centroid(a, b, c);
+      if (area <= 1e-6) continue;  // keep overlapping pairs only
+      Vec2 ct;  // the two baselines must compute the same thing
+      if (std::abs(sh_area_centroid_tuned(a, b, ct) - area) > 1e-12 || norm(ct - c) > 1e-9) {
+        std::fprintf(stderr, "bench_overlap: the tuned Sutherland-Hodgman clip disagrees on pair %zu\n", ps.a.size());
+        std::abort();
+      }
       ps.a.push_back(a);
       ps.b.push_back(b);
       ps.ba.push_back(to_boost(a));
@@ -180,19 +229,25 @@ void BM_OverlapPolydemReference(benchmark::State& st) {
 }
 BENCHMARK(BM_OverlapPolydemReference);
 
-void BM_OverlapSutherlandHodgman(benchmark::State& st) {
+// One pass of a Sutherland-Hodgman baseline over all pairs.
+using Clip = double (*)(const Hex&, const Hex&, Vec2&);
+template <Clip clip>
+void sh_benchmark(benchmark::State& st) {
   const Pairs& p = pairs();
   for (auto _ : st) {
     double acc = 0.0;
     for (std::size_t i = 0; i < p.a.size(); ++i) {
       Vec2 c;
-      acc += sh_area_centroid(p.a[i], p.b[i], c) + c.x;
+      acc += clip(p.a[i], p.b[i], c) + c.x;
     }
     benchmark::DoNotOptimize(acc);
   }
   set_counters(st, p.a.size());
 }
+void BM_OverlapSutherlandHodgman(benchmark::State& st) { sh_benchmark<sh_area_centroid>(st); }
 BENCHMARK(BM_OverlapSutherlandHodgman);
+void BM_OverlapSutherlandHodgmanTuned(benchmark::State& st) { sh_benchmark<sh_area_centroid_tuned>(st); }
+BENCHMARK(BM_OverlapSutherlandHodgmanTuned);
 
 void BM_OverlapBoostGeometry(benchmark::State& st) {
   const Pairs& p = pairs();

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "damping_lanes.hpp"
+#include "fetch_ahead.hpp"
 
 namespace polydem {
 
@@ -89,6 +90,10 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   colour_block[ncol + 1] = static_cast<std::uint32_t>(block_start.size());
 }
 
+namespace {
+constexpr std::uint32_t kPrefetch = 16;  // contacts ahead (a pass is 8)
+}
+
 double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& sc,
                      bool parallel) {
   sc.update(pairs, g);
@@ -127,6 +132,26 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   block_sum.assign(sc.block_start.size(), 0.0);
   const std::size_t ncol = sc.colours();
   const bool lanes = damping_lanes::available();
+  const bool ahead = fetch_ahead::on(n);
+  // A colour's contacts are spread over the whole sample, so in a large one most of them
+  // miss the caches. Fetch ahead of contact s of the sweep: the data of the pair
+  // kPrefetch contacts on, and that pair's grain states (found through its key, which is
+  // fetched 2 kPrefetch contacts on). Only loads move earlier; no result changes.
+  // Always inlined: as a function of its own GCC finds it free of side effects and drops
+  // the calls (a prefetch does not count as one).
+  const auto fetch = [&](std::uint32_t s, std::uint32_t end) __attribute__((always_inline)) {
+    if (s + 2 * kPrefetch < end) __builtin_prefetch(&pairs.keys()[sc.order[s + 2 * kPrefetch]]);
+    if (s + kPrefetch < end) {
+      const std::uint32_t q = sc.order[s + kPrefetch];
+      const std::uint64_t key = pairs.key(q);
+      __builtin_prefetch(&gs[PairList::first(key)]);
+      __builtin_prefetch(&gs[PairList::second(key)]);
+      __builtin_prefetch(&pairs.point[q]);
+      __builtin_prefetch(&pairs.normal[q]);
+      __builtin_prefetch(&pairs.history[q]);
+      __builtin_prefetch(&pairs.active[q]);
+    }
+  };
   const auto sweep = [&](std::size_t b) {
     double removed = 0.0;
     if (lanes && b < sc.colour_block[ncol]) {
@@ -140,7 +165,9 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
                               pairs.history.data(), count, dt, inv_dt, removed);
         count = 0;
       };
-      for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+      const std::uint32_t end = sc.block_end[b];
+      for (std::uint32_t s = sc.block_start[b]; s < end; ++s) {
+        if (ahead) fetch(s, end);
         const std::uint32_t p = sc.order[s];
         if (!pairs.active[p]) continue;
         pp[count] = p;
@@ -155,7 +182,9 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
       block_sum[b] = removed;
       return;
     }
-    for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+    const std::uint32_t end = sc.block_end[b];
+    for (std::uint32_t s = sc.block_start[b]; s < end; ++s) {
+      if (ahead) fetch(s, end);
       const std::uint32_t p = sc.order[s];
       if (!pairs.active[p]) continue;
       const std::uint32_t i = PairList::first(pairs.key(p));

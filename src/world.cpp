@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "fetch_ahead.hpp"
+
 namespace polydem {
 
 namespace {
@@ -190,6 +192,7 @@ void World::contacts_stage() {
   const double frac = settings_.max_overlap_fraction;
   if (record_contacts) records.assign(np, ContactRecord{});
   const ContactLaw& law = *law_;
+  const bool ahead = fetch_ahead::on(grains.size());
 
   for_index(static_cast<std::ptrdiff_t>(nb), parallel(), [&](std::ptrdiff_t b) {
     BlockSums s;
@@ -201,6 +204,18 @@ void World::contacts_stage() {
     bool overlapping[kOverlapChunk];
     for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
       const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
+      if (ahead) {
+        // The next chunk's second grains: their vertices and Gear state are far from the
+        // first grains' in memory (a row of the sample apart) and would miss the caches.
+        for (std::size_t p = c1; p < std::min(np, c1 + kOverlapChunk); ++p) {
+          const std::uint32_t j = PairList::second(pairs.key(p));
+          // Its vertices' first and last (the 16-byte vertices of a grain span two lines).
+          __builtin_prefetch(grains.world_vertices.data() + grains.vert_offset[j]);
+          __builtin_prefetch(grains.world_vertices.data() + grains.vert_offset[j + 1] - 1);
+          __builtin_prefetch(&grains.lin[j]);
+          __builtin_prefetch(&grains.ang[j]);
+        }
+      }
       for (std::size_t p = c0; p < c1; ++p)
         query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
       intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);

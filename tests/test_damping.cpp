@@ -374,3 +374,37 @@ TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
     EXPECT_EQ(run(false), run(true)) << "mixed " << mixed;
   }
 }
+
+TEST(Damping, FetchingAheadChangesNoBit) {
+  // Large samples fetch grain data ahead in the contacts stage and the damping sweep
+  // (software prefetch, fetch_ahead.hpp). Forced on for this 1600-grain sample and forced
+  // off, on one and two threads, with the eight-lane and the scalar sweep: the same state,
+  // viscous forces and books. (Under the sanitizers this also checks that the look-ahead
+  // reads stay inside the pair and schedule arrays.)
+  const auto run = [](std::size_t min_grains, int threads, bool lanes) {
+#ifdef POLYDEM_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    detail::set_fetch_ahead_min_grains(min_grains);
+    detail::set_damping_lanes(lanes);
+    World w = dense_world(true);
+    w.run(20);
+    detail::set_fetch_ahead_min_grains(detail::kFetchAheadDefault);
+    detail::set_damping_lanes(true);
+    std::uint64_t visc = 0;
+    for (const ContactHistory& h : w.pairs.history)
+      visc = visc * 1000003u ^ std::bit_cast<std::uint64_t>(h.fn_visc) ^ (std::bit_cast<std::uint64_t>(h.ft_visc) << 1);
+    return std::array<std::uint64_t, 3>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
+  };
+  const auto ref = run(std::numeric_limits<std::size_t>::max(), 1, true);
+  for (int threads : {1, 2})
+    for (bool lanes : {true, false}) {
+      EXPECT_EQ(run(0, threads, lanes), ref) << threads << " threads, lanes " << lanes;
+      EXPECT_EQ(run(std::numeric_limits<std::size_t>::max(), threads, lanes), ref) << threads << " threads, lanes " << lanes;
+    }
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}

@@ -1,0 +1,21 @@
+// The fetch-ahead threshold and its testing hook (fetch_ahead.hpp).
+#include "fetch_ahead.hpp"
+
+#include <atomic>
+
+#include "polydem/damping.hpp"
+
+namespace polydem {
+
+namespace {
+constexpr std::size_t kDefaultMinGrains = 8192;
+std::atomic<std::size_t> g_min_grains{kDefaultMinGrains};
+}  // namespace
+
+std::size_t fetch_ahead::min_grains() { return g_min_grains.load(std::memory_order_relaxed); }
+
+void detail::set_fetch_ahead_min_grains(std::size_t n) {
+  g_min_grains.store(n == kFetchAheadDefault ? kDefaultMinGrains : n, std::memory_order_relaxed);
+}
+
+}  // namespace polydem
