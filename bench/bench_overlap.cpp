@@ -1,6 +1,7 @@
 // Overlap kernel benchmark (docs/performance.md, "Overlap kernel"): polydem's
 // intersect_convex against Boost.Geometry and a plain Sutherland-Hodgman clip on the
-// same fixed set of random overlapping convex hexagon pairs.
+// same fixed set of random overlapping convex hexagon pairs, and a tuned clip as a
+// stronger baseline.
 #include <benchmark/benchmark.h>
 
 #include <array>
