@@ -5,10 +5,11 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstdint>
 #include <memory>
 #include <numbers>
 #include <span>
@@ -98,6 +99,7 @@ double sh_area_centroid_tuned(const Hex& a, const Hex& b, Vec2& cen) {
       const double d1 = polydem::cross(e, p1 - q);
       if ((d0 >= 0.0) != (d1 >= 0.0)) outp[oc++] = p0 + (p1 - p0) * (d0 / (d0 - d1));
       if (d1 >= 0.0) outp[oc++] = p1;
+      assert(oc <= 16);  // 12 at most for hexagons
       p0 = p1;
       d0 = d1;
     }

@@ -1,11 +1,11 @@
 #include "polydem/damping.hpp"
+#include "polydem/fetch_ahead.hpp"
 
 #include <algorithm>
 #include <bit>
 #include <cstring>
 
 #include "damping_lanes.hpp"
-#include "fetch_ahead.hpp"
 
 namespace polydem {
 

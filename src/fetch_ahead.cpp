@@ -1,9 +1,7 @@
-// The fetch-ahead threshold and its testing hook (fetch_ahead.hpp).
-#include "fetch_ahead.hpp"
+// The fetch-ahead threshold and its testing hooks (polydem/fetch_ahead.hpp).
+#include "polydem/fetch_ahead.hpp"
 
 #include <atomic>
-
-#include "polydem/damping.hpp"
 
 namespace polydem {
 
@@ -14,8 +12,8 @@ std::atomic<std::size_t> g_min_grains{kDefaultMinGrains};
 
 std::size_t fetch_ahead::min_grains() { return g_min_grains.load(std::memory_order_relaxed); }
 
-void detail::set_fetch_ahead_min_grains(std::size_t n) {
-  g_min_grains.store(n == kFetchAheadDefault ? kDefaultMinGrains : n, std::memory_order_relaxed);
-}
+void detail::set_fetch_ahead_min_grains(std::size_t n) { g_min_grains.store(n, std::memory_order_relaxed); }
+
+void detail::reset_fetch_ahead_min_grains() { g_min_grains.store(kDefaultMinGrains, std::memory_order_relaxed); }
 
 }  // namespace polydem

@@ -1,14 +1,13 @@
 #include "polydem/world.hpp"
 
 #include "polydem/damping.hpp"
+#include "polydem/fetch_ahead.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include "fetch_ahead.hpp"
 
 namespace polydem {
 
@@ -210,8 +209,11 @@ void World::contacts_stage() {
         for (std::size_t p = c1; p < std::min(np, c1 + kOverlapChunk); ++p) {
           const std::uint32_t j = PairList::second(pairs.key(p));
           // Its vertices' first and last (the 16-byte vertices of a grain span two lines).
-          __builtin_prefetch(grains.world_vertices.data() + grains.vert_offset[j]);
-          __builtin_prefetch(grains.world_vertices.data() + grains.vert_offset[j + 1] - 1);
+          const std::uint32_t v0 = grains.vert_offset[j], v1 = grains.vert_offset[j + 1];
+          if (v1 > v0) {
+            __builtin_prefetch(grains.world_vertices.data() + v0);
+            __builtin_prefetch(grains.world_vertices.data() + (v1 - 1));
+          }
           __builtin_prefetch(&grains.lin[j]);
           __builtin_prefetch(&grains.ang[j]);
         }

@@ -5,7 +5,6 @@
 #include <array>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #ifdef POLYDEM_HAVE_OPENMP
@@ -13,6 +12,7 @@
 #endif
 
 #include "polydem/damping.hpp"
+#include "polydem/fetch_ahead.hpp"
 #include "polydem/polygon.hpp"
 #include "polydem/state_hash.hpp"
 #include "polydem/voronoi.hpp"
@@ -141,6 +141,14 @@ World dense_world(bool mixed = false, std::vector<Material>* materials = nullptr
   std::vector<Material> mats = mixed ? std::vector<Material>{m, m2} : std::vector<Material>{m};
   if (materials) *materials = mats;
   return World(std::move(g), mats, ws);
+}
+
+// A hash of every pair's viscous forces, bit for bit.
+std::uint64_t viscous_hash(const World& w) {
+  std::uint64_t visc = 0;
+  for (const ContactHistory& h : w.pairs.history)
+    visc = visc * 1000003u ^ std::bit_cast<std::uint64_t>(h.fn_visc) ^ (std::bit_cast<std::uint64_t>(h.ft_visc) << 1);
+  return visc;
 }
 
 }  // namespace
@@ -280,13 +288,7 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
     w.run(30);
     EXPECT_GT(w.pairs.active_count(), 2000u);
     EXPECT_GT(w.energies.dissipated_damping, 0.0);
-    std::uint64_t visc = 0;
-    for (const ContactHistory& h : w.pairs.history) {
-      std::uint64_t a, b;
-      std::memcpy(&a, &h.fn_visc, 8);
-      std::memcpy(&b, &h.ft_visc, 8);
-      visc = visc * 1000003u ^ a ^ (b << 1);
-    }
+    const std::uint64_t visc = viscous_hash(w);
     // The kinetic energy is a blocked sum over the grains (1600 grains: two blocks, on
     // the threads); cross-checked against a plain sum in long double, which a lost or
     // doubled grain or block would miss by far more than round-off.
@@ -377,10 +379,20 @@ TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
 
 TEST(Damping, FetchingAheadChangesNoBit) {
   // Large samples fetch grain data ahead in the contacts stage and the damping sweep
-  // (software prefetch, fetch_ahead.hpp). Forced on for this 1600-grain sample and forced
-  // off, on one and two threads, with the eight-lane and the scalar sweep: the same state,
-  // viscous forces and books. (Under the sanitizers this also checks that the look-ahead
-  // reads stay inside the pair and schedule arrays.)
+  // (software prefetch, polydem/fetch_ahead.hpp). Forced on for this 1600-grain sample
+  // and forced off, on one and two threads, with the eight-lane and the scalar sweep: the
+  // same state, viscous forces and books. (Under the sanitizers, whose build checks the
+  // standard containers' indices, this also checks that the look-ahead reads stay inside
+  // the pair and schedule arrays.)
+  struct Hooks {  // restores the defaults however the test ends
+    ~Hooks() {
+      detail::reset_fetch_ahead_min_grains();
+      detail::set_damping_lanes(true);
+#ifdef POLYDEM_HAVE_OPENMP
+      omp_set_num_threads(omp_get_num_procs());
+#endif
+    }
+  } hooks;
   const auto run = [](std::size_t min_grains, int threads, bool lanes) {
 #ifdef POLYDEM_HAVE_OPENMP
     omp_set_num_threads(threads);
@@ -391,20 +403,14 @@ TEST(Damping, FetchingAheadChangesNoBit) {
     detail::set_damping_lanes(lanes);
     World w = dense_world(true);
     w.run(20);
-    detail::set_fetch_ahead_min_grains(detail::kFetchAheadDefault);
-    detail::set_damping_lanes(true);
-    std::uint64_t visc = 0;
-    for (const ContactHistory& h : w.pairs.history)
-      visc = visc * 1000003u ^ std::bit_cast<std::uint64_t>(h.fn_visc) ^ (std::bit_cast<std::uint64_t>(h.ft_visc) << 1);
-    return std::array<std::uint64_t, 3>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
+    return std::array<std::uint64_t, 3>{state_hash(w), viscous_hash(w),
+                                        std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
   };
-  const auto ref = run(std::numeric_limits<std::size_t>::max(), 1, true);
+  const std::size_t never = std::numeric_limits<std::size_t>::max();
+  const auto ref = run(never, 1, true);
   for (int threads : {1, 2})
     for (bool lanes : {true, false}) {
       EXPECT_EQ(run(0, threads, lanes), ref) << threads << " threads, lanes " << lanes;
-      EXPECT_EQ(run(std::numeric_limits<std::size_t>::max(), threads, lanes), ref) << threads << " threads, lanes " << lanes;
+      EXPECT_EQ(run(never, threads, lanes), ref) << threads << " threads, lanes " << lanes;
     }
-#ifdef POLYDEM_HAVE_OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }

@@ -657,7 +657,7 @@ TEST(Overlap, FourCrossingCasesAgreeWithReference) {
   // chord and contact line. Both orders of the crossings along b (b's vertex 0 inside a
   // or not) and chains without a vertex occur.
   SplitMix64 rng{4444};
-  int four = 0, b_start_inside = 0, b_start_outside = 0, vertexless_chain = 0, every_chain_with_vertex = 0;
+  int four = 0, b_start_inside = 0, b_start_outside = 0, vertexless_chain = 0;
   for (int it = 0; it < 40000; ++it) {
     const Poly a = random_convex(rng, {rng.range(-10, 10), rng.range(-10, 10)}, 3 + it % 6);
     const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.0, 0.8);
@@ -670,20 +670,22 @@ TEST(Overlap, FourCrossingCasesAgreeWithReference) {
     SCOPED_TRACE(it);
     expect_agrees_with_reference(a, b, f, r);
     (inside(a, b[0], 0.0) ? b_start_inside : b_start_outside) += 1;
-    // A chain without a vertex: fewer of the polygons' vertices inside the other than
-    // four chains with at least one vertex each would have.
-    int nb = 0, na = 0;
-    for (auto v : b) nb += inside(a, v, 0.0);
-    for (auto v : a) na += inside(b, v, 0.0);
-    vertexless_chain += (nb < 2 || na < 2);
-    every_chain_with_vertex += (nb >= 2 && na >= 2);
+    // Four crossings make two chains of each polygon; a chain has a vertex where a run
+    // of the polygon's vertices (cyclically consecutive) lies inside the other.
+    const auto runs_inside = [](const Poly& p, const Poly& q) {
+      int runs = 0;
+      for (std::size_t k = 0; k < p.size(); ++k)
+        runs += inside(q, p[k], 0.0) && !inside(q, p[(k + p.size() - 1) % p.size()], 0.0);
+      return runs;
+    };
+    vertexless_chain += (runs_inside(b, a) < 2 || runs_inside(a, b) < 2);
   }
-  // (This seed gives 2421 cases: 304 / 2117 by b's vertex 0, 2384 / 37 by the chains.)
+  // (This seed gives 2421 cases: 304 / 2117 by b's vertex 0; in every one some chain
+  // has no vertex. Four chains with a vertex each: CrossingRhombiClosedForm.)
   EXPECT_GT(four, 1500);
   EXPECT_GT(b_start_inside, 150);
   EXPECT_GT(b_start_outside, 1000);
   EXPECT_GT(vertexless_chain, 1000);
-  EXPECT_GT(every_chain_with_vertex, 15);
   ::testing::Test::RecordProperty("four_crossing_cases", std::to_string(four));
 }
 
@@ -710,5 +712,26 @@ TEST(Overlap, FourCrossingsCuttingCornersClosedForm) {
       EXPECT_NEAR(o.centroid.y, 0.0, 1e-14) << rot;
       EXPECT_NEAR(norm(o.chord), 0.0, 1e-14) << rot;  // b's two chains: opposite, equal
     }
+  }
+}
+
+TEST(Overlap, CrossingRhombiClosedForm) {
+  // Two rhombi, diagonals 4 and 1, one turned by 90 degrees: each has its two short-
+  // diagonal vertices inside the other, so the boundaries cross four times and every
+  // chain of either polygon has one vertex. The overlap is the octagon through those
+  // four vertices and the crossings (+-0.4, +-0.4): area 4 x 0.2 = 0.8, centroid 0.
+  const Poly a = {{-2, 0}, {0, -0.5}, {2, 0}, {0, 0.5}};
+  const Poly b = {{-0.5, 0}, {0, -2}, {0.5, 0}, {0, 2}};
+  for (const auto& [p, q] : {std::pair{a, b}, std::pair{b, a}}) {
+    Overlap o;
+    ASSERT_TRUE(intersect_convex(p, q, o));
+    EXPECT_EQ(o.crossings, 4);
+    EXPECT_NEAR(o.area, 0.8, 1e-15);
+    EXPECT_NEAR(o.centroid.x, 0.0, 1e-15);
+    EXPECT_NEAR(o.centroid.y, 0.0, 1e-15);
+    EXPECT_NEAR(norm(o.chord), 0.0, 1e-15);  // four chains, symmetric: they cancel
+    Overlap r;
+    ASSERT_TRUE(intersect_convex_reference(p, q, r));
+    expect_matches_reference(o, r);
   }
 }

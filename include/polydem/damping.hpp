@@ -96,11 +96,6 @@ namespace detail {
 void set_damping_lanes(bool enabled);
 /// Whether damp_contacts uses the eight-lane sweep now (AVX-512F present and allowed).
 bool damping_lanes_in_use();
-/// Testing hook: the grain count from which the contacts stage and damp_contacts fetch
-/// grain data ahead (software prefetch, no change of any result): 0 always, SIZE_MAX
-/// never, kFetchAheadDefault the default (8192). Not thread-safe: call while no world runs.
-inline constexpr std::size_t kFetchAheadDefault = static_cast<std::size_t>(-2);
-void set_fetch_ahead_min_grains(std::size_t n);
 }  // namespace detail
 
 }  // namespace polydem
