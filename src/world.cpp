@@ -23,6 +23,24 @@ constexpr std::size_t kBlock = 256;
 // Pairs whose overlaps are computed together (intersect_convex_batch) before their forces.
 constexpr std::size_t kOverlapChunk = 32;
 
+// Prefetches the second grains of pairs [from, to) for the contacts stage: their
+// vertices and Gear state lie a row of the sample away from the first grains' and would
+// miss the caches in a large sample (polydem/fetch_ahead.hpp). Always inlined: GCC drops
+// calls to a function it finds free of side effects, and a prefetch does not count.
+__attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, const PairList& pairs,
+                                                               std::size_t from, std::size_t to) {
+  for (std::size_t p = from; p < to; ++p) {
+    const std::uint32_t j = PairList::second(pairs.key(p));
+    const std::span<const Vec2> w = g.world(j);
+    if (!w.empty()) {  // first and last vertex: a grain's vertices span two cache lines
+      __builtin_prefetch(w.data());
+      __builtin_prefetch(&w.back());
+    }
+    __builtin_prefetch(&g.lin[j]);
+    __builtin_prefetch(&g.ang[j]);
+  }
+}
+
 // `#pragma omp parallel for if (false)` still enters the OpenMP runtime (a team of one);
 // below WorldSettings::parallel_min_grains the loop runs as a plain loop instead.
 template <class F>
@@ -203,21 +221,7 @@ void World::contacts_stage() {
     bool overlapping[kOverlapChunk];
     for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
       const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
-      if (ahead) {
-        // The next chunk's second grains: their vertices and Gear state are far from the
-        // first grains' in memory (a row of the sample apart) and would miss the caches.
-        for (std::size_t p = c1; p < std::min(np, c1 + kOverlapChunk); ++p) {
-          const std::uint32_t j = PairList::second(pairs.key(p));
-          // Its vertices' first and last (the 16-byte vertices of a grain span two lines).
-          const std::uint32_t v0 = grains.vert_offset[j], v1 = grains.vert_offset[j + 1];
-          if (v1 > v0) {
-            __builtin_prefetch(grains.world_vertices.data() + v0);
-            __builtin_prefetch(grains.world_vertices.data() + (v1 - 1));
-          }
-          __builtin_prefetch(&grains.lin[j]);
-          __builtin_prefetch(&grains.ang[j]);
-        }
-      }
+      if (ahead) fetch_second_grains(grains, pairs, c1, std::min(np, c1 + kOverlapChunk));
       for (std::size_t p = c0; p < c1; ++p)
         query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
       intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);
