@@ -7,10 +7,12 @@
 // pair at a time, the core waits on each. Here every AVX-512 lane holds a different pair
 // and runs the two-crossing path of overlap.cpp (two_crossings) step for step: the same
 // IEEE operations on the same operands in the same order (no FMA: -ffp-contract=off), so
-// each lane's result has the bits the scalar kernel gives. A lane whose pair leaves the
-// two-crossing case (containment, four or more crossings, a vertex exactly on an edge
-// line, a short chord, more than 8 vertices) is recomputed by intersect_convex itself:
-// there is one rule book, and the batch only runs its commonest chapter faster.
+// each lane's result has the bits the scalar kernel gives. The lanes also settle the
+// pairs whose boxes overlap but whose polygons are plainly apart (the scalar rules give
+// no overlap for them, see `separate`). A lane whose pair leaves these cases
+// (containment, four or more crossings, a vertex exactly on an edge line, a short chord,
+// more than 8 vertices) is recomputed by intersect_convex itself: there is one rule
+// book, and the batch only runs its commonest chapters faster.
 //
 // Layout: lane l = pair l. Vertex i of polygon a of every pair is one register
 // (ax[i], ay[i]), filled by transposing the eight pairs' vertex arrays (8x8 blocks of
@@ -306,6 +308,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   const __m512i byte = _mm512_set1_epi64(0xff);
   const __m512i nm1 = _mm512_sub_epi64(n, one);
   __m512i xm = _mm512_setzero_si512();
+  __mmask8 all_beyond = 0xff;  // lanes where every edge of b lies beyond one of a's edge lines
   for (int k = 0; k < kVerts; ++k) {
     const __m512i sk = _mm512_set1_epi64(8 * k);
     const __mmask8 wrap = (k + 1 < kVerts) ? static_cast<__mmask8>(~B.has[k + 1]) : __mmask8(0xff);
@@ -314,6 +317,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     const __m512i nbl = _mm512_and_si512(_mm512_srlv_epi64(NB, sl), byte);
     const __m512i nak = _mm512_and_si512(_mm512_srlv_epi64(NA, sk), byte);
     const __m512i cb = _mm512_xor_si512(nbk, nbl);
+    all_beyond &= static_cast<__mmask8>(_mm512_test_epi64_mask(nbk, nbl) | ~B.has[k]);
     const __m512i rot = _mm512_or_si512(_mm512_srli_epi64(nak, 1), _mm512_sllv_epi64(nak, nm1));
     const __m512i ca = _mm512_and_si512(_mm512_xor_si512(nak, rot), valid);
     xm = _mm512_mask_or_epi64(xm, B.has[k], xm, _mm512_sllv_epi64(_mm512_and_si512(cb, ca), sk));
@@ -332,8 +336,17 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
       _mm512_and_si512(_mm512_xor_si512(e0, e1), _mm512_andnot_si512(_mm512_srlv_epi64(NA, qe), one)),
       _mm512_srlv_epi64(NA, ql));
   const __mmask8 not_ok = _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512());
-  __mmask8 general = static_cast<__mmask8>(~apart & (zero | not_two | not_ok));
-  __mmask8 live = static_cast<__mmask8>(~apart & ~general);
+  // Boxes that overlap around polygons that do not (8 % of the step's candidates): no
+  // crossing, so two_crossings hands the pair to chains_core. There, with every edge of
+  // b beyond one edge line of a (both end points violate it), no edge of b is whole or
+  // crossing, so nothing of b's boundary is inside a, and the first vertex of a outside
+  // an edge line of b (NA != 0) makes it return false before writing anything: the
+  // lane's result is Overlap{} without overlap, as for boxes apart. Lanes where b might
+  // be inside a, or a inside b, stay general.
+  const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512()) &
+                                                  all_beyond & _mm512_test_epi64_mask(NA, NA));
+  __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | not_two | not_ok));
+  __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
 
   unsigned left = general;
   if (live != 0) {
@@ -419,7 +432,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     }
     live = done;
   }
-  // Apart, touching: no overlap (Overlap{} as intersect_convex leaves it).
+  // Apart, separate, touching: no overlap (Overlap{} as intersect_convex leaves it).
   for (int l = 0; l < kLanes; ++l)
     if (!(((live | left) >> l) & 1u)) {
       *out[l] = Overlap{};

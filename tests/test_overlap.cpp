@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -596,6 +597,104 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
   }
   detail::set_overlap_simd_limit(-1);
   detail::set_overlap_batch_vbmi2(true);
+}
+
+TEST(Overlap, BatchSettlesSeparatedPairsInItsLanes) {
+  // Candidates whose boxes overlap around polygons that do not (8 % of a dense step's
+  // candidate pairs): the lanes settle them without the scalar kernel when every edge of
+  // b lies beyond one edge line of a. Truth from a separating line, not from the kernel:
+  // b is placed a gap g beyond a's support line in a direction u (max over a of u.v + g
+  // = min over b of u.w), so the two are disjoint for any g > 0 (g from 1 down to 1e-12
+  // of their size); only pairs with overlapping boxes are kept.
+  //  * u = the outward normal of an edge of a, as for Voronoi neighbours: all of b is
+  //    beyond that edge's line, so the lanes must settle every one of them;
+  //  * u at random: some edges of b span a corner of a, and those pairs may go either way;
+  //  * mixed in, b inside a and a inside b (no crossing either, and no vertex of a outside
+  //    b in the second case): the lanes must leave them to the scalar kernel, whose
+  //    overlap is the smaller polygon whole (closed form).
+  SplitMix64 rng{777};
+  std::vector<std::pair<Poly, Poly>> face, any, inside;
+  const auto boxes_overlap = [](const Poly& a, const Poly& b) {
+    const auto box = [](const Poly& p) {
+      double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+      for (const Vec2& v : p) x0 = std::min(x0, v.x), x1 = std::max(x1, v.x), y0 = std::min(y0, v.y), y1 = std::max(y1, v.y);
+      return std::array<double, 4>{x0, x1, y0, y1};
+    };
+    const auto p = box(a), r = box(b);
+    return p[1] > r[0] && r[1] > p[0] && p[3] > r[2] && r[3] > p[2];
+  };
+  while (face.size() < 400 || any.size() < 400) {
+    const int n = 3 + static_cast<int>(rng.next() % 6), m = 3 + static_cast<int>(rng.next() % 6);
+    const Poly a = random_convex(rng, {rng.range(-5, 5), rng.range(-5, 5)}, n);
+    const bool normal = (rng.next() % 2) == 0;
+    Vec2 u;
+    if (normal) {
+      const int i = static_cast<int>(rng.next() % static_cast<std::uint64_t>(n));
+      const Vec2 e = a[static_cast<std::size_t>((i + 1) % n)] - a[static_cast<std::size_t>(i)];
+      u = Vec2{e.y, -e.x} / norm(e);  // outward for a counter-clockwise polygon
+    } else {
+      const double ang = rng.range(0, 2 * std::numbers::pi);
+      u = Vec2{std::cos(ang), std::sin(ang)};
+    }
+    Poly b = random_convex(rng, {0, 0}, m);
+    double ha = -1e300, lb = 1e300;
+    for (const Vec2& v : a) ha = std::max(ha, dot(u, v));
+    for (const Vec2& w : b) lb = std::min(lb, dot(u, w));
+    const double gap = std::pow(10.0, -static_cast<double>(rng.next() % 13));
+    for (Vec2& w : b) w = w + u * (ha - lb + gap);
+    if (!boxes_overlap(a, b)) continue;
+    auto& set = normal ? face : any;
+    if (set.size() < 400) set.emplace_back(a, b);
+    if (inside.size() < 200) {  // a copy of a shrunk about its centroid, both ways round
+      Poly s = a;
+      const Vec2 c = polygon_centroid(a);
+      for (Vec2& v : s) v = c + (v - c) * 0.5;
+      inside.emplace_back(a, s);
+      inside.emplace_back(s, a);
+    }
+  }
+  if (detail::overlap_simd_level() < 2) GTEST_SKIP() << "no AVX-512: the batch is the pair-by-pair loop";
+  // Face-separated pairs interleaved with containment, then the random directions.
+  std::vector<const std::pair<Poly, Poly>*> src;
+  for (std::size_t k = 0; k < face.size(); ++k) {
+    src.push_back(&face[k]);
+    if (k < inside.size()) src.push_back(&inside[k]);
+  }
+  for (const auto& c : any) src.push_back(&c);
+  std::vector<OverlapQuery> q;
+  for (const auto* c : src) q.push_back({c->first, c->second});
+  std::vector<Overlap> out(q.size());
+  std::unique_ptr<bool[]> hit(new bool[q.size()]);
+  const std::size_t settled = intersect_convex_batch(q, out.data(), hit.get());
+  // Every face-separated pair, and none of the containments; some of the others.
+  EXPECT_GE(settled, face.size());
+  EXPECT_LT(settled, face.size() + any.size());
+  std::size_t by_face = 0;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    Overlap ref;
+    const bool h = intersect_convex(src[k]->first, src[k]->second, ref);
+    EXPECT_EQ(hit[k], h) << k;
+    EXPECT_TRUE(same_bits(out[k], ref)) << k;
+    const bool contained = src[k] >= inside.data() && src[k] < inside.data() + inside.size();
+    if (contained) {
+      const Poly& a = src[k]->first;
+      const Poly& b = src[k]->second;
+      const double small = std::min(polygon_area(a), polygon_area(b));
+      EXPECT_TRUE(h) << k;
+      EXPECT_NEAR(out[k].area, small, 1e-12 * small) << k;
+    } else {
+      EXPECT_FALSE(h) << k;
+      EXPECT_TRUE(same_bits(out[k], Overlap{})) << k;
+      by_face += (src[k] >= face.data() && src[k] < face.data() + face.size()) ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(by_face, face.size());
+  // The face-separated pairs alone, a whole number of passes: every lane settles.
+  q.clear();
+  for (const auto& c : face) q.push_back({c.first, c.second});
+  out.assign(q.size(), Overlap{});
+  hit.reset(new bool[q.size()]);
+  EXPECT_EQ(intersect_convex_batch(q, out.data(), hit.get()), face.size());
 }
 
 TEST(Overlap, TwoCrossingCasesAgreeWithReference) {
