@@ -1,6 +1,7 @@
 // Per-stage profile, memory and state hash of the whole-step scene (step_scene.hpp).
 //
 //   polydem_step_profile [side=20] [threads=1] [steps=300] [parallel_min_grains=4000]
+//                        [fetch_ahead_min_grains=8192]
 //
 // Prints the state hash after 200 settling steps plus `steps` timed steps (the check
 // that an optimisation leaves results bit-identical: compare the hash before and
@@ -16,6 +17,7 @@
 #include <omp.h>
 #endif
 
+#include "polydem/fetch_ahead.hpp"
 #include "polydem/heap_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
@@ -41,6 +43,8 @@ int main(int argc, char** argv) {
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
   const std::uint64_t steps = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 300;
   if (argc > 4) so.parallel_min_grains = std::strtoull(argv[4], nullptr, 10);
+  // (Where fetching ahead starts: for measuring the threshold, docs/performance.md.)
+  if (argc > 5) detail::set_fetch_ahead_min_grains(std::strtoull(argv[5], nullptr, 10));
 #ifdef POLYDEM_HAVE_OPENMP
   omp_set_num_threads(threads);
 #else

@@ -414,3 +414,67 @@ TEST(Damping, FetchingAheadChangesNoBit) {
       EXPECT_EQ(run(never, threads, lanes), ref) << threads << " threads, lanes " << lanes;
     }
 }
+
+TEST(Damping, ContactsBetweenImmobileGrainsAreLeftAlone) {
+  // A contact between two grains that are not free (fixed or prescribed: zero inverse
+  // mass) has no impulse to give: both sweeps skip it (the scalar `inv_sum == 0`, the
+  // lanes' `act` mask), leaving its viscous forces as they were and both grains' Gear
+  // velocities untouched, while the contacts next to it, in the same vector pass, are
+  // damped. The broadphase never pairs two immobile grains, so only a hand-made list
+  // reaches this. Row: fixed 0, fixed 1, free 2, free 3, prescribed 4, fixed 5, each
+  // square overlapping the next.
+  Material mat = test::elastic_material(1e2, 0.0);
+  mat.contact.gamma_n = 50.0;
+  mat.contact.gamma_t = 20.0;
+  const double a = 1e-3, dt = 1e-6;
+  const Motion kind[6] = {Motion::Fixed, Motion::Fixed, Motion::Free, Motion::Free, Motion::Prescribed, Motion::Fixed};
+  Grains g;
+  for (int k = 0; k < 6; ++k)
+    g.add(test::box({0.95 * a * k, 0.0}, a, a), mat.density, 0, kind[k], {(k % 2 ? 1e-3 : -2e-3), 1e-4 * k},
+          (k == 5 ? 0.0 : 0.1 * k), dt);
+  for (int k : {0, 1, 5}) {  // fixed grains do not move, whatever they were given
+    g.lin[static_cast<std::size_t>(k)][1] = Vec2{};
+    g.ang[static_cast<std::size_t>(k)][1] = 0.0;
+  }
+  PairList pl;
+  std::vector<std::uint64_t> keys;
+  for (std::uint32_t k = 0; k + 1 < 6; ++k) keys.push_back(pair_key(k, k + 1));
+  pl.replace(keys);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t p = 0; p < pl.size(); ++p) {
+    pl.active[p] = PairList::kSticking;
+    pl.point[p] = Vec2{0.95 * a * (static_cast<double>(p) + 0.5), 1e-4 * a};
+    pl.normal[p] = Vec2{-1.0, 0.0};  // from j to i
+    pl.history[p].fn_visc = pl.history[p].ft_visc = nan;  // the sweep's own mark
+  }
+  const PairTable table({mat});
+  struct Restore {
+    ~Restore() { detail::set_damping_lanes(true); }
+  } restore;
+  std::array<std::uint64_t, 2> bits[2];
+  for (bool lanes : {false, true}) {
+    detail::set_damping_lanes(lanes);
+    Grains h = g;
+    PairList q = pl;
+    ContactSchedule sc;
+    const double removed = damp_contacts(h, q, table, dt, sc);
+    EXPECT_TRUE(std::isfinite(removed) && removed > 0.0) << removed;
+    for (std::size_t p = 0; p < q.size(); ++p) {
+      const bool immobile = p == 0 || p == 4;  // (0, 1) fixed-fixed, (4, 5) prescribed-fixed
+      EXPECT_EQ(std::isnan(q.history[p].fn_visc), immobile) << "pair " << p << " lanes " << lanes;
+      EXPECT_EQ(std::isnan(q.history[p].ft_visc), immobile) << "pair " << p << " lanes " << lanes;
+      if (!immobile) EXPECT_NE(q.history[p].fn_visc, 0.0) << "pair " << p;
+    }
+    for (int k : {0, 1, 4, 5}) {
+      const std::size_t i = static_cast<std::size_t>(k);
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(h.lin[i][1].x), std::bit_cast<std::uint64_t>(g.lin[i][1].x)) << k;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(h.lin[i][1].y), std::bit_cast<std::uint64_t>(g.lin[i][1].y)) << k;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(h.ang[i][1]), std::bit_cast<std::uint64_t>(g.ang[i][1])) << k;
+    }
+    EXPECT_NE(h.lin[2][1].x, g.lin[2][1].x);  // the free grains are damped
+    EXPECT_NE(h.lin[3][1].x, g.lin[3][1].x);
+    bits[lanes] = {std::bit_cast<std::uint64_t>(removed), std::bit_cast<std::uint64_t>(h.lin[2][1].x) ^
+                                                              std::bit_cast<std::uint64_t>(h.ang[3][1])};
+  }
+  EXPECT_EQ(bits[0], bits[1]);
+}
