@@ -308,7 +308,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   const __m512i byte = _mm512_set1_epi64(0xff);
   const __m512i nm1 = _mm512_sub_epi64(n, one);
   __m512i xm = _mm512_setzero_si512();
-  __mmask8 all_beyond = 0xff;  // lanes where every edge of b lies beyond one of a's edge lines
+  __mmask8 all_beyond = 0xff;  // lanes where each edge of b lies beyond one of a's edge lines
   for (int k = 0; k < kVerts; ++k) {
     const __m512i sk = _mm512_set1_epi64(8 * k);
     const __mmask8 wrap = (k + 1 < kVerts) ? static_cast<__mmask8>(~B.has[k + 1]) : __mmask8(0xff);
@@ -337,12 +337,12 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
       _mm512_srlv_epi64(NA, ql));
   const __mmask8 not_ok = _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512());
   // Boxes that overlap around polygons that do not (8 % of the step's candidates): no
-  // crossing, so two_crossings hands the pair to chains_core. There, with every edge of
-  // b beyond one edge line of a (both end points violate it), no edge of b is whole or
-  // crossing, so nothing of b's boundary is inside a, and the first vertex of a outside
-  // an edge line of b (NA != 0) makes it return false before writing anything: the
-  // lane's result is Overlap{} without overlap, as for boxes apart. Lanes where b might
-  // be inside a, or a inside b, stay general.
+  // crossing, so two_crossings hands the pair to chains_core. There, when each edge of b
+  // has both end points beyond a common edge line of a (the line may differ per edge),
+  // no edge of b is whole or crossing, so nothing of b's boundary is inside a, and the
+  // first vertex of a outside an edge line of b (NA != 0) makes it return false before
+  // writing anything: the lane's result is Overlap{} without overlap, as for boxes
+  // apart. Lanes where b might be inside a, or a inside b, stay general.
   const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512()) &
                                                   all_beyond & _mm512_test_epi64_mask(NA, NA));
   __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | not_two | not_ok));

@@ -454,6 +454,10 @@ TEST(Damping, ContactsBetweenImmobileGrainsAreLeftAlone) {
   std::array<std::uint64_t, 2> bits[2];
   for (bool lanes : {false, true}) {
     detail::set_damping_lanes(lanes);
+    if (lanes && !detail::damping_lanes_in_use()) {
+      ::testing::Test::RecordProperty("damping_lanes", "not on this CPU: not checked");
+      GTEST_SKIP() << "no AVX-512F: the scalar sweep was checked, the eight-lane one does not run here";
+    }
     Grains h = g;
     PairList q = pl;
     ContactSchedule sc;

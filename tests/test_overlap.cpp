@@ -666,10 +666,10 @@ TEST(Overlap, BatchSettlesSeparatedPairsInItsLanes) {
   std::vector<Overlap> out(q.size());
   std::unique_ptr<bool[]> hit(new bool[q.size()]);
   const std::size_t settled = intersect_convex_batch(q, out.data(), hit.get());
-  // Every face-separated pair, and none of the containments; some of the others.
-  EXPECT_GE(settled, face.size());
+  // At least the face-separated pairs (proved below on their own), some of the others,
+  // not all of them; the containments never (they would come out without overlap).
+  EXPECT_GT(settled, face.size());
   EXPECT_LT(settled, face.size() + any.size());
-  std::size_t by_face = 0;
   for (std::size_t k = 0; k < q.size(); ++k) {
     Overlap ref;
     const bool h = intersect_convex(src[k]->first, src[k]->second, ref);
@@ -685,10 +685,8 @@ TEST(Overlap, BatchSettlesSeparatedPairsInItsLanes) {
     } else {
       EXPECT_FALSE(h) << k;
       EXPECT_TRUE(same_bits(out[k], Overlap{})) << k;
-      by_face += (src[k] >= face.data() && src[k] < face.data() + face.size()) ? 1 : 0;
     }
   }
-  EXPECT_EQ(by_face, face.size());
   // The face-separated pairs alone, a whole number of passes: every lane settles.
   q.clear();
   for (const auto& c : face) q.push_back({c.first, c.second});

@@ -10,8 +10,9 @@
 namespace polydem::fetch_ahead {
 
 /// Grain count from which the sweeps fetch ahead. The default, 8192 grains, is where the
-/// 64-byte grain states of the damping sweep outgrow a core's 0.5-1 MiB L2 (a cache-size
-/// argument: the sizes between 400 and 40,000 grains were not measured one by one).
+/// 64-byte grain states of the damping sweep outgrow a core's 0.5-1 MiB L2; measured, the
+/// step gains from 16,384 grains up and not yet at 8,100 (docs/performance.md, the table
+/// under "Fetching ahead at 40,000 grains").
 std::size_t min_grains();
 
 /// Whether a sample of `grains` grains fetches ahead.
