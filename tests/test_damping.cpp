@@ -364,7 +364,9 @@ TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {
     }
     EXPECT_GT(damped, 1000u);
 
-    if (mixed) EXPECT_GT(zero_normal, 50u) << "pairs without normal damping are exercised";
+    if (mixed) {
+      EXPECT_GT(zero_normal, 50u) << "pairs without normal damping are exercised";
+    }
 
     const auto run = [mixed](bool lanes) {
       detail::set_damping_lanes(lanes);
@@ -467,7 +469,9 @@ TEST(Damping, ContactsBetweenImmobileGrainsAreLeftAlone) {
       const bool immobile = p == 0 || p == 4;  // (0, 1) fixed-fixed, (4, 5) prescribed-fixed
       EXPECT_EQ(std::isnan(q.history[p].fn_visc), immobile) << "pair " << p << " lanes " << lanes;
       EXPECT_EQ(std::isnan(q.history[p].ft_visc), immobile) << "pair " << p << " lanes " << lanes;
-      if (!immobile) EXPECT_NE(q.history[p].fn_visc, 0.0) << "pair " << p;
+      if (!immobile) {
+        EXPECT_NE(q.history[p].fn_visc, 0.0) << "pair " << p;
+      }
     }
     for (int k : {0, 1, 4, 5}) {
       const std::size_t i = static_cast<std::size_t>(k);
