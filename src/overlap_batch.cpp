@@ -324,8 +324,8 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   }
   const __m512i rest = _mm512_and_si512(xm, _mm512_sub_epi64(xm, one));
   const __m512i rest2 = _mm512_and_si512(rest, _mm512_sub_epi64(rest, one));
-  const __mmask8 not_two = _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512()) |
-                           _mm512_cmpeq_epi64_mask(rest, _mm512_setzero_si512()) |
+  const __mmask8 no_crossing = _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512());
+  const __mmask8 not_two = no_crossing | _mm512_cmpeq_epi64_mask(rest, _mm512_setzero_si512()) |
                            _mm512_cmpneq_epi64_mask(rest2, _mm512_setzero_si512());
   const __m512i q0 = lowest_bit(xm), q1 = lowest_bit(rest);
   const __m512i e0 = _mm512_and_si512(_mm512_srlv_epi64(NB, q0), one);
@@ -343,8 +343,8 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   // first vertex of a outside an edge line of b (NA != 0) makes it return false before
   // writing anything: the lane's result is Overlap{} without overlap, as for boxes
   // apart. Lanes where b might be inside a, or a inside b, stay general.
-  const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512()) &
-                                                  all_beyond & _mm512_test_epi64_mask(NA, NA));
+  const __mmask8 separate =
+      static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & _mm512_test_epi64_mask(NA, NA));
   __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | not_two | not_ok));
   __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
 

@@ -48,6 +48,11 @@ Pair make_pair(double gamma_ts, double dt_ts, double kn = 1e2) {
   return {World(std::move(g), {mat}, s), m, mat.contact.gamma_n};
 }
 
+// Turns the eight-lane sweep back on however a test that switched it ends.
+struct LanesRestored {
+  ~LanesRestored() { detail::set_damping_lanes(true); }
+};
+
 double relative_speed(const World& w) { return w.grains.velocity(0, w.dt()).x - w.grains.velocity(1, w.dt()).x; }
 
 }  // namespace
@@ -387,9 +392,9 @@ TEST(Damping, FetchingAheadChangesNoBit) {
   // standard containers' indices, this also checks that the look-ahead reads stay inside
   // the pair and schedule arrays.)
   struct Hooks {  // restores the defaults however the test ends
+    LanesRestored lanes;
     ~Hooks() {
       detail::reset_fetch_ahead_min_grains();
-      detail::set_damping_lanes(true);
 #ifdef POLYDEM_HAVE_OPENMP
       omp_set_num_threads(omp_get_num_procs());
 #endif
@@ -450,9 +455,7 @@ TEST(Damping, ContactsBetweenImmobileGrainsAreLeftAlone) {
     pl.history[p].fn_visc = pl.history[p].ft_visc = nan;  // the sweep's own mark
   }
   const PairTable table({mat});
-  struct Restore {
-    ~Restore() { detail::set_damping_lanes(true); }
-  } restore;
+  const LanesRestored restore;
   std::array<std::uint64_t, 2> bits[2];
   for (bool lanes : {false, true}) {
     detail::set_damping_lanes(lanes);
