@@ -490,13 +490,13 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
       if (filled == kLanes) flush();
     }
     if (filled > 0) {
-      // Pad the last pass with copies of its first pair, written to scratch.
-      Overlap spare_out[kLanes];
-      bool spare_hit[kLanes];
+      // Pad the last pass with copies of its first pair. They write the first pair's own
+      // result to its own slot again (the lanes are independent: the same bits), so no
+      // scratch results need to be formed, nor zeroed (a memset of ~1 % of the step).
       for (int l = filled; l < kLanes; ++l) {
         lanes[l] = lanes[0];
-        lane_out[l] = spare_out + l;
-        lane_hit[l] = spare_hit + l;
+        lane_out[l] = lane_out[0];
+        lane_hit[l] = lane_hit[0];
       }
       flush();
     }

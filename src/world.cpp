@@ -24,10 +24,12 @@ constexpr std::size_t kBlock = 256;
 constexpr std::size_t kOverlapChunk = 32;
 
 // Prefetches the second grains of pairs [from, to) for the contacts stage: their
-// vertices and Gear state lie a row of the sample away from the first grains' and would
-// miss the caches in a large sample (polydem/fetch_ahead.hpp). Always inlined: GCC drops
-// calls to a function it finds free of side effects, and a prefetch does not count.
+// vertices, position and rates (velocity, spin) lie a row of the sample away from the
+// first grains' and would miss the caches in a large sample (polydem/fetch_ahead.hpp).
+// Always inlined: GCC drops calls to a function it finds free of side effects, and a
+// prefetch does not count.
 __attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, const PairList& pairs,
+                                                               const Vec2* velocity, const double* spin,
                                                                std::size_t from, std::size_t to) {
   for (std::size_t p = from; p < to; ++p) {
     const std::uint32_t j = PairList::second(pairs.key(p));
@@ -37,7 +39,8 @@ __attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, 
       __builtin_prefetch(&w.back());
     }
     __builtin_prefetch(&g.lin[j]);
-    __builtin_prefetch(&g.ang[j]);
+    __builtin_prefetch(velocity + j);
+    __builtin_prefetch(spin + j);
   }
 }
 
@@ -150,8 +153,10 @@ void World::predict() {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(grains.size());
   start_position_.resize(grains.size());
   start_angle_.resize(grains.size());
-  // One pass per grain: start state for the work books, Taylor predictor, world
-  // vertices, cleared force (all independent per grain).
+  step_.vec.resize(grains.size());
+  step_.rot.resize(grains.size());
+  // One pass per grain: start state for the work books, Taylor predictor, the predicted
+  // rates for the contacts stage, world vertices, cleared force (all independent per grain).
   for_index(n, parallel(), [this](std::ptrdiff_t i) {
     start_position_[i] = grains.lin[i][0];
     start_angle_[i] = grains.ang[i][0];
@@ -159,6 +164,7 @@ void World::predict() {
     // predictor moves them exactly along their prescribed motion.
     gear::predict(grains.lin[i]);
     gear::predict(grains.ang[i]);
+    store_rates(static_cast<std::size_t>(i));
     grains.update_world(static_cast<std::size_t>(i));
     grains.force[i] = Vec2{};
     grains.torque[i] = 0.0;
@@ -178,6 +184,9 @@ void World::initialize_accelerations() {
   const std::vector<ContactHistory> history = pairs.history;
   const std::vector<std::uint8_t> active = pairs.active;
   const Energies books = energies;
+  step_.vec.resize(grains.size());
+  step_.rot.resize(grains.size());
+  for (std::size_t i = 0; i < grains.size(); ++i) store_rates(i);
   contacts_stage();
   accumulate_stage();
   external_stage();
@@ -208,59 +217,71 @@ void World::contacts_stage() {
   const double dt = settings_.dt;
   const double frac = settings_.max_overlap_fraction;
   if (record_contacts) records.assign(np, ContactRecord{});
-  const ContactLaw& law = *law_;
   const bool ahead = fetch_ahead::on(grains.size());
+  // x'/dt and phi'/dt of the predicted state (store_rates).
+  const Vec2* const velocity = step_.vec.data();
+  const double* const spin = step_.rot.data();
 
-  for_index(static_cast<std::ptrdiff_t>(nb), parallel(), [&](std::ptrdiff_t b) {
-    BlockSums s;
-    const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
-    // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical
-    // to intersect_convex pair by pair), then the contact law pair by pair in key order.
-    OverlapQuery query[kOverlapChunk];
-    Overlap overlap[kOverlapChunk];
-    bool overlapping[kOverlapChunk];
-    for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
-      const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
-      if (ahead) fetch_second_grains(grains, pairs, c1, std::min(np, c1 + kOverlapChunk));
-      for (std::size_t p = c0; p < c1; ++p)
-        query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
-      intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);
-      for (std::size_t p = c0; p < c1; ++p) {
-        const std::uint32_t i = PairList::first(pairs.key(p));
-        const std::uint32_t j = PairList::second(pairs.key(p));
-        const Overlap& ov = overlap[p - c0];
-        if (!overlapping[p - c0]) {
-          // Separation ends the contact: its history dies with it (model.md §2).
-          pairs.active[p] = 0;
-          pairs.history[p] = ContactHistory{};
-          continue;
+  // The blocks' sweep for the law's type: through CoulombSpringLaw (final, defined in its
+  // header) the call is inlined, which keeps the law's result in registers (its call
+  // through the interface cost the step ~2-3 %); another law goes through the interface.
+  // The same operations either way.
+  const auto sweep = [&](const auto& law) {
+    for_index(static_cast<std::ptrdiff_t>(nb), parallel(), [&](std::ptrdiff_t b) {
+      BlockSums s;
+      const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
+      // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical
+      // to intersect_convex pair by pair), then the contact law pair by pair in key order.
+      OverlapQuery query[kOverlapChunk];
+      Overlap overlap[kOverlapChunk];
+      bool overlapping[kOverlapChunk];
+      for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
+        const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
+        if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
+        for (std::size_t p = c0; p < c1; ++p)
+          query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
+        intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);
+        for (std::size_t p = c0; p < c1; ++p) {
+          const std::uint32_t i = PairList::first(pairs.key(p));
+          const std::uint32_t j = PairList::second(pairs.key(p));
+          const Overlap& ov = overlap[p - c0];
+          if (!overlapping[p - c0]) {
+            // Separation ends the contact: its history dies with it (model.md §2).
+            pairs.active[p] = 0;
+            pairs.history[p] = ContactHistory{};
+            continue;
+          }
+          // Eq. (3): relative velocity of the two material points at the overlap centroid;
+          // branch vectors point from each centre of mass to that point.
+          const Vec2 li = ov.centroid - grains.position(i);
+          const Vec2 lj = ov.centroid - grains.position(j);
+          const Vec2 vi = velocity[i] + cross(spin[i], li);
+          const Vec2 vj = velocity[j] + cross(spin[j], lj);
+          ContactInput in;
+          in.overlap = &ov;
+          in.rel_velocity = vi - vj;
+          in.dt = dt;
+          ContactResult res;
+          law.compute(in, pair_params(i, j), pairs.history[p], res);
+          pairs.active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
+          pairs.force[p] = res.force;
+          pairs.point[p] = ov.centroid;
+          pairs.normal[p] = ov.normal;
+          s.en += res.energy_normal;
+          s.et += res.energy_tangential;
+          s.fric += res.friction_loss;
+          if (ov.depth > frac * std::min(grains.radius[i], grains.radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
+            bad_overlap_[b] = static_cast<std::uint32_t>(p);
+          if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
         }
-        // Eq. (3): relative velocity of the two material points at the overlap centroid;
-        // branch vectors point from each centre of mass to that point.
-        const Vec2 li = ov.centroid - grains.position(i);
-        const Vec2 lj = ov.centroid - grains.position(j);
-        const Vec2 vi = grains.velocity(i, dt) + cross(grains.spin(i, dt), li);
-        const Vec2 vj = grains.velocity(j, dt) + cross(grains.spin(j, dt), lj);
-        ContactInput in;
-        in.overlap = &ov;
-        in.rel_velocity = vi - vj;
-        in.dt = dt;
-        ContactResult res;
-        law.compute(in, pair_params(i, j), pairs.history[p], res);
-        pairs.active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
-        pairs.force[p] = res.force;
-        pairs.point[p] = ov.centroid;
-        pairs.normal[p] = ov.normal;
-        s.en += res.energy_normal;
-        s.et += res.energy_tangential;
-        s.fric += res.friction_loss;
-        if (ov.depth > frac * std::min(grains.radius[i], grains.radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
-          bad_overlap_[b] = static_cast<std::uint32_t>(p);
-        if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
       }
-    }
-    blocks_[b] = s;
-  });
+      blocks_[b] = s;
+    });
+  };
+  if (const auto* paper_law = dynamic_cast<const CoulombSpringLaw*>(law_.get()))
+    sweep(*paper_law);
+  else
+    sweep(*law_);
 
   if (record_contacts) {
     std::size_t k = 0;
@@ -332,23 +353,25 @@ void World::accumulate_stage() {
 }
 
 void World::external_stage() {
-  // ext_force_ collects what acts on the packing from outside, for the work books:
+  // ext_force collects what acts on the packing from outside, for the work books:
   // body force and loads on free grains; on a prescribed grain, the driver, which
   // balances whatever the packing exerts on it.
   const std::size_t n = grains.size();
-  ext_force_.resize(n);
-  ext_torque_.resize(n);
+  std::vector<Vec2>& ext_force = step_.vec;  // the rates' storage (store_rates) is free now
+  std::vector<double>& ext_torque = step_.rot;
+  ext_force.resize(n);
+  ext_torque.resize(n);
   // Per-grain passes (on the threads for large samples: independent per grain, so the
   // same bits whatever the thread count).
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this](std::ptrdiff_t i) {
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Fixed) {
-      ext_force_[i] = Vec2{};
-      ext_torque_[i] = 0.0;
+      ext_force[i] = Vec2{};
+      ext_torque[i] = 0.0;
     } else {
       // Prescribed: the driver balances the packing. Free: minus the contact part, added
       // back below.
-      ext_force_[i] = -grains.force[i];
-      ext_torque_[i] = -grains.torque[i];
+      ext_force[i] = -grains.force[i];
+      ext_torque[i] = -grains.torque[i];
     }
   });
   const Vec2 g = settings_.gravity;
@@ -357,10 +380,10 @@ void World::external_stage() {
       if (grains.motion[i] == Motion::Free) grains.force[i] += g * grains.mass[i];
     });
   for (auto& load : loads) load->apply(*this);
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this](std::ptrdiff_t i) {
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Free) {
-      ext_force_[i] += grains.force[i];
-      ext_torque_[i] += grains.torque[i];
+      ext_force[i] += grains.force[i];
+      ext_torque[i] += grains.torque[i];
     }
   });
 }
@@ -368,10 +391,12 @@ void World::external_stage() {
 void World::account_work() {
   // Work of the external forces over the step: force times the displacement of the
   // step (x^{n+1} - x^n), exact for forces constant over the step.
-  const auto w = blocked_sums<1>(grains.size(), parallel(), [this](std::size_t i, std::array<double, 1>& acc) {
+  const Vec2* const ext_force = step_.vec.data();
+  const double* const ext_torque = step_.rot.data();
+  const auto w = blocked_sums<1>(grains.size(), parallel(), [&](std::size_t i, std::array<double, 1>& acc) {
     if (grains.motion[i] == Motion::Fixed) return;
-    acc[0] += dot(ext_force_[i], grains.lin[i][0] - start_position_[i]) +
-              ext_torque_[i] * (grains.ang[i][0] - start_angle_[i]);
+    acc[0] += dot(ext_force[i], grains.lin[i][0] - start_position_[i]) +
+              ext_torque[i] * (grains.ang[i][0] - start_angle_[i]);
   });
   energies.work_external += w[0];
 }

@@ -142,9 +142,23 @@ class World {
   std::vector<std::uint32_t> bad_overlap_;
   // Orders derived from the pair list (damping colours, per-grain gather lists).
   ContactSchedule schedule_;
-  // Work books: external force/torque of the step and the state at its start.
-  std::vector<Vec2> ext_force_, start_position_;
-  std::vector<double> ext_torque_, start_angle_;
+  // Work books: the state at the step's start.
+  std::vector<Vec2> start_position_;
+  std::vector<double> start_angle_;
+  // Per-grain storage of the step shared by two phases that never overlap (one buffer
+  // instead of two keeps the world under 1 KiB per grain, docs/performance.md, "Memory"):
+  // - from predict to the contacts stage, each grain's velocity x'/dt and spin phi'/dt
+  //   (store_rates), read for each of the grain's ~5.6 contacts instead of dividing again;
+  // - from the external stage to account_work, the external force and torque of the step
+  //   (work books).
+  struct PerGrainStep {
+    std::vector<Vec2> vec;   // velocity, then external force
+    std::vector<double> rot;  // spin, then external torque
+  } step_;
+  void store_rates(std::size_t i) {
+    step_.vec[i] = grains.velocity(i, settings_.dt);
+    step_.rot[i] = grains.spin(i, settings_.dt);
+  }
 };
 
 }  // namespace polydem
