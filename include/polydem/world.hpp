@@ -147,12 +147,13 @@ class World {
   std::vector<double> start_angle_;
   // Per-grain storage of the step shared by two phases that never overlap (one buffer
   // instead of two keeps the world under 1 KiB per grain, docs/performance.md, "Memory"):
-  // - from predict to the contacts stage, each grain's velocity x'/dt and spin phi'/dt
-  //   (store_rates), read for each of the grain's ~5.6 contacts instead of dividing again;
+  // - from predict (or initialize_accelerations) to the contacts stage, each grain's
+  //   velocity x'/dt and spin phi'/dt (store_rates), read for each of the grain's ~5.6
+  //   contacts instead of dividing again;
   // - from the external stage to account_work, the external force and torque of the step
   //   (work books).
   struct PerGrainStep {
-    std::vector<Vec2> vec;   // velocity, then external force
+    std::vector<Vec2> vec;    // velocity, then external force
     std::vector<double> rot;  // spin, then external torque
   } step_;
   void store_rates(std::size_t i) {
