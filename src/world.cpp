@@ -357,10 +357,9 @@ void World::external_stage() {
   // body force and loads on free grains; on a prescribed grain, the driver, which
   // balances whatever the packing exerts on it.
   const std::size_t n = grains.size();
-  std::vector<Vec2>& ext_force = step_.vec;  // the rates' storage (store_rates) is free now
+  // The rates' storage (store_rates), free now and already sized for every grain.
+  std::vector<Vec2>& ext_force = step_.vec;
   std::vector<double>& ext_torque = step_.rot;
-  ext_force.resize(n);
-  ext_torque.resize(n);
   // Per-grain passes (on the threads for large samples: independent per grain, so the
   // same bits whatever the thread count).
   for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, &ext_force, &ext_torque](std::ptrdiff_t i) {

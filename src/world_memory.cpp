@@ -32,7 +32,8 @@ std::vector<MemoryItem> World::memory_breakdown() const {
        bytes(s.order) + bytes(s.colour_start) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.colour_block) +
            bytes(s.incident) + bytes(s.incident_start) + bytes(s.block_sum) + s.change_detector_bytes()},
       {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
-      {"work books (and the step's rates)", bytes(step_.vec) + bytes(start_position_) + bytes(step_.rot) + bytes(start_angle_)},
+      {"work books (and the step's rates)",
+       bytes(step_.vec) + bytes(start_position_) + bytes(step_.rot) + bytes(start_angle_)},
       {"block sums, guards, records", bytes(blocks_) + bytes(bad_overlap_) + bytes(records)},
   };
 }
