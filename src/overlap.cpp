@@ -24,6 +24,7 @@
 #include "polydem/overlap.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -507,10 +508,22 @@ bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa
       return true;
     }
     if (has != 0) return intersect_robust(a, b, out);  // inconsistent: cannot happen exactly
-    // No part of b's boundary inside a: a inside b, or no overlap.
-    for (int i = 0; i < n; ++i)
-      for (int k = 0; k < m; ++k)
-        if (pb.ex[k] * (pa.y[i] - pb.y[k]) - pb.ey[k] * (pa.x[i] - pb.x[k]) < 0.0) return false;
+    // No part of b's boundary inside a: a inside b, or no overlap. A vertex of a outside b
+    // means no overlap, unless another one is strictly inside b: then b's boundary must
+    // enter a, and clipping missed it at a round-off tie (a corner of a within ulps of an
+    // edge line of b, cutting a piece of b's edge too short to keep): the robust path.
+    bool some_out = false, some_in = false;
+    for (int i = 0; i < n; ++i) {
+      bool out_i = false, in_i = true;
+      for (int k = 0; k < m && !out_i; ++k) {
+        const double s = pb.ex[k] * (pa.y[i] - pb.y[k]) - pb.ey[k] * (pa.x[i] - pb.x[k]);
+        out_i = s < 0.0;
+        in_i = in_i && s > 0.0;
+      }
+      some_out = some_out || out_i;
+      some_in = some_in || in_i;
+    }
+    if (some_out) return some_in ? intersect_robust(a, b, out) : false;
     const double area = polygon_area(a);
     if (!(area > kTouchAreaRel * size * size)) return false;
     finish(a, b, area, polygon_centroid(a), Vec2{}, 0, {}, {}, out);
@@ -913,13 +926,153 @@ __attribute__((target("avx512f"))) G3 chain_sum_avx512(const Soa& p, std::uint32
 #pragma GCC diagnostic pop
 #endif
 
-inline G3 chain_sum(const Soa& p, int n, int from, int to) {
-  std::uint32_t pos, neg;
-  chain_masks(from, to, n, pos, neg);
+// The edge terms of p weighted by the masks pos (+1) and neg (-1), in the fixed tree order.
+inline G3 chain_sum_masked(const Soa& p, int n, std::uint32_t pos, std::uint32_t neg) {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (g_simd >= 2) return chain_sum_avx512(p, pos, neg);
 #endif
   return chain_sum_base(p, n, pos, neg);
+}
+
+inline G3 chain_sum(const Soa& p, int n, int from, int to) {
+  std::uint32_t pos, neg;
+  chain_masks(from, to, n, pos, neg);
+  return chain_sum_masked(p, n, pos, neg);
+}
+
+// The end of the two- and many-crossing paths: the Green sums of the overlap boundary's
+// six parts (the pieces at the entering crossings on b, b's chains, the pieces at the
+// leaving crossings on b, on a, a's chains, the pieces at the entering crossings on a)
+// in a fixed order, the touching and sanity rules, and finish(). Returns as
+// two_crossings.
+inline int assemble(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb,
+                    const std::array<G3, 6>& g, Vec2 s, int crossings, Vec2 p1, Vec2 p2, Overlap& out) {
+  const double a2 = ((g[0].a + g[1].a) + (g[2].a + g[3].a)) + (g[4].a + g[5].a);
+  const double cx = ((g[0].x + g[1].x) + (g[2].x + g[3].x)) + (g[4].x + g[5].x);
+  const double cy = ((g[0].y + g[1].y) + (g[2].y + g[3].y)) + (g[4].y + g[5].y);
+  const double area = 0.5 * a2;
+  const double size =
+      std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y), std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
+  if (!(area > kTouchAreaRel * size * size) || !std::isfinite(area)) return 0;
+  const double box = std::min((pa.hi_x - pa.lo_x) * (pa.hi_y - pa.lo_y), (pb.hi_x - pb.lo_x) * (pb.hi_y - pb.lo_y));
+  if (area > box * overlap_rules::kBoxSlack) return -1;  // cannot happen; be safe
+  const double inv = 1.0 / (3.0 * a2);
+  finish(a, b, area, o + Vec2{cx * inv, cy * inv}, s, crossings, p1, p2, out);
+  return 1;
+}
+
+// Bit k of the result is bit k + 1 of s (cyclic in n bits): the state at the next vertex.
+inline std::uint32_t rotate_down(std::uint32_t s, int n) { return (s >> 1) | ((s & 1u) << (n - 1)); }
+
+// Per byte of x (a row of a crossing matrix), b & (b - 1): nonzero where a row has two
+// bits. The high bit set in each byte first keeps the subtraction from borrowing across.
+inline std::uint64_t twice_per_byte(std::uint64_t x) { return x & ((x | 0x8080808080808080u) - 0x0101010101010101u); }
+
+// Bit k: byte k of x is not zero (row k of a crossing or side matrix has a bit). The
+// multiplication moves bit 8k to bit 56 + k; no two partial products meet, so no carry.
+inline std::uint32_t row_bits(std::uint64_t x) {
+  x |= x >> 4;
+  x |= x >> 2;
+  x |= x >> 1;
+  return static_cast<std::uint32_t>(((x & 0x0101010101010101u) * 0x0102040810204080u) >> 56);
+}
+
+// OR of the eight bytes of x (bit i: column i of a crossing or side matrix has a bit) and
+// whether some column has two.
+inline std::uint32_t column_bits(std::uint64_t x, bool& twice) {
+  std::uint64_t y = x | (x >> 32);
+  std::uint64_t dup = x & (x >> 32);
+  dup |= (y & (y >> 16)) & 0xffffu;
+  y |= y >> 16;
+  dup |= (y & (y >> 8)) & 0xffu;
+  y |= y >> 8;
+  twice = dup != 0;
+  return static_cast<std::uint32_t>(y & 0xffu);
+}
+
+// The crossings of one kind (the bits of x) in ascending bit order: the crossing
+// P = b_k + t e_k on b's edge k (to b_l) through a's edge i, with t as in two_crossings.
+// An entering one (b enters a) adds the pieces P -> b_l to gb and a_i -> P to ga (the
+// two-crossing path's g1 and g4), a leaving one b_k -> P and P -> a_{i+1} (g2, g3);
+// (sx, sy) sums the points. The first one is assigned, not added to zero (which could
+// turn a -0 into +0), so that the lanes of overlap_batch.cpp, which start from their
+// first crossing's values, give the same bits.
+void add_crossings(const Soa& pa, const Soa& pb, const PairMatrix& pm, int n, int m, std::uint64_t x, bool entering,
+                   G3& gb, G3& ga, double& sx, double& sy) {
+  for (bool first = true; x != 0; x &= x - 1, first = false) {
+    const int q = std::countr_zero(x), k = q >> 3, i = q & 7;
+    const int l = (k + 1 == m) ? 0 : k + 1;
+    const double t = pm.db[k][i] / (pm.db[k][i] - pm.db[l][i]);
+    const double px = pb.x[k] + t * pb.ex[k], py = pb.y[k] + t * pb.ey[k];
+    G3 ub, ua;
+    if (entering) {
+      ub = piece(px, py, pb.x[l], pb.y[l]);
+      ua = piece(pa.x[i], pa.y[i], px, py);
+    } else {
+      const int j = (i + 1 == n) ? 0 : i + 1;
+      ub = piece(pb.x[k], pb.y[k], px, py);
+      ua = piece(px, py, pa.x[j], pa.y[j]);
+    }
+    if (first) {
+      gb = ub;
+      ga = ua;
+      sx = px;
+      sy = py;
+    } else {
+      gb = {gb.a + ub.a, gb.x + ub.x, gb.y + ub.y};
+      ga = {ga.a + ua.a, ga.x + ua.x, ga.y + ua.y};
+      sx = sx + px;
+      sy = sy + py;
+    }
+  }
+}
+
+// Four or more crossings (docs/geometry.md, "Two-crossing path": "Four and more
+// crossings"): the overlap is bounded by k >= 2 chains of b inside a and k of a inside b,
+// alternating at the 2k crossing points. Each crossing bit (8k + i) of xm is an entering
+// one (E: b enters a on b's edge k through a's edge i, b_k outside a's line i) or a
+// leaving one (L). The Green sums are, as on the two-crossing path, one boundary piece of
+// each polygon per crossing plus weighted edge terms: +1 for an edge of b (of a) with no
+// crossing whose end points lie inside the other polygon, -1 for an edge crossed twice
+// (entered, then left: the telescoping rule of chain_sum). The topology is checked, not
+// assumed: on each polygon's edges at most one E and one L crossing, the signs of the
+// other matrix agree at every crossing (as on the two-crossing path), and the inside /
+// outside state of the vertices (from the side bits) changes exactly at the crossings
+// around each polygon. Anything else (a round-off tie) returns -1, for the general path.
+// Pieces of the same kind are summed in ascending bit order, the first one assigned (not
+// added to zero), so the lanes of overlap_batch.cpp can reproduce every bit.
+int many_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb,
+                   const PairMatrix& pm, std::uint64_t xm, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  std::uint64_t nb64 = 0, na64 = 0;
+  for (int k = 0; k < m; ++k) {
+    nb64 |= static_cast<std::uint64_t>(pm.nb[k]) << (8 * k);
+    na64 |= static_cast<std::uint64_t>(pm.na[k]) << (8 * k);
+  }
+  const std::uint64_t xe = xm & nb64, xl = xm & ~nb64;
+  if ((xe & na64) != 0 || (xl & ~na64) != 0) return -1;  // a's signs disagree: a tie
+  // b's edges (the bytes, one per edge): at most one E and one L crossing each.
+  if ((twice_per_byte(xe) | twice_per_byte(xl)) != 0) return -1;
+  const std::uint32_t eb = row_bits(xe), lb = row_bits(xl);
+  const std::uint32_t sb = ~row_bits(nb64) & ((1u << m) - 1u);  // b's vertices inside a
+  // a's edges: a leaves b at an E crossing, enters it at an L one.
+  bool twice_e, twice_l, unused;
+  const std::uint32_t ea = column_bits(xe, twice_e), la = column_bits(xl, twice_l);
+  const std::uint32_t sa = ~column_bits(na64, unused) & ((1u << n) - 1u);
+  if (twice_e || twice_l) return -1;
+  // Along b: outside before an E, inside before an L alone; the state flips at each one.
+  if ((eb & sb) != 0 || (lb & ~eb & ~sb) != 0 || rotate_down(sb, m) != (sb ^ eb ^ lb)) return -1;
+  if ((la & sa) != 0 || (ea & ~la & ~sa) != 0 || rotate_down(sa, n) != (sa ^ ea ^ la)) return -1;
+
+  G3 g1, g2, g3, g4;
+  double sex = 0.0, sey = 0.0, slx = 0.0, sly = 0.0;  // sums of the E and the L points
+  add_crossings(pa, pb, pm, n, m, xe, true, g1, g4, sex, sey);
+  add_crossings(pa, pb, pm, n, m, xl, false, g2, g3, slx, sly);
+  const G3 gb = chain_sum_masked(pb, m, sb & ~(eb | lb), eb & lb);
+  const G3 ga = chain_sum_masked(pa, n, sa & ~(ea | la), ea & la);
+  // S = sum over b's chains of (end - start) = sum of the L points - sum of the E points.
+  const int crossings = bitcount(static_cast<std::uint32_t>(xm)) + bitcount(static_cast<std::uint32_t>(xm >> 32));
+  return assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, Vec2{slx - sex, sly - sey}, crossings, o, o, out);
 }
 
 // Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
@@ -956,11 +1109,16 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
     xm |= static_cast<std::uint64_t>(cb & ca) << (8 * k);
   }
   const std::uint64_t rest = xm & (xm - 1);
-  // Not exactly two crossings (containment, four or more, a round-off tie): the general
-  // chain assembly, on the same side matrix (no exact zeros, so its zero masks are 0).
+  // No crossing or one (containment, a round-off tie): the general chain assembly, on the
+  // same side matrix (no exact zeros, so its zero masks are 0). Three or more:
+  // many_crossings, which hands a tie to the general path too.
   static constexpr std::uint32_t kNoZeros[kPairMax] = {};
   const auto general = [&] { return chains_core(a, b, pa, pb, pm.db, pm.nb, kNoZeros, out) ? 1 : 0; };
-  if (xm == 0 || rest == 0 || (rest & (rest - 1)) != 0) return general();
+  if (xm == 0 || rest == 0) return general();
+  if ((rest & (rest - 1)) != 0) {
+    const int r = many_crossings(a, b, o, pa, pb, pm, xm, out);
+    return r >= 0 ? r : general();
+  }
   const int q0 = std::countr_zero(xm), q1 = std::countr_zero(rest);
   // The entering crossing (b enters a: b_k outside line i) is P1. The other must leave,
   // and a's signs must agree (a leaves b at P1, enters at P2); else a round-off tie.
@@ -990,20 +1148,8 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
   const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
   const G3 ga = chain_sum(pa, n, i2, i1);
   const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
-  const double a2 = ((g1.a + gb.a) + (g2.a + g3.a)) + (ga.a + g4.a);
-  const double cx = ((g1.x + gb.x) + (g2.x + g3.x)) + (ga.x + g4.x);
-  const double cy = ((g1.y + gb.y) + (g2.y + g3.y)) + (ga.y + g4.y);
-
-  const double area = 0.5 * a2;
-  const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
-                               std::max(pb.hi_x - pb.lo_x, pb.hi_y - pb.lo_y));
-  if (!(area > kTouchAreaRel * size * size) || !std::isfinite(area)) return 0;
-  const double box = std::min((pa.hi_x - pa.lo_x) * (pa.hi_y - pa.lo_y), (pb.hi_x - pb.lo_x) * (pb.hi_y - pb.lo_y));
-  if (area > box * overlap_rules::kBoxSlack) return -1;  // cannot happen; be safe
-  const double inv = 1.0 / (3.0 * a2);
   const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
-  finish(a, b, area, o + Vec2{cx * inv, cy * inv}, p2 - p1, 2, o + p1, o + p2, out);
-  return 1;
+  return assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, p2 - p1, 2, o + p1, o + p2, out);
 }
 
 }  // namespace

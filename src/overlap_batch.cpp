@@ -5,19 +5,22 @@
 // and long in latency: the crossing search (bit tricks on the side masks), two divisions
 // for the crossing points, the Green sums and the square root of the contact line. One
 // pair at a time, the core waits on each. Here every AVX-512 lane holds a different pair
-// and runs the two-crossing path of overlap.cpp (two_crossings) step for step: the same
-// IEEE operations on the same operands in the same order (no FMA: -ffp-contract=off), so
-// each lane's result has the bits the scalar kernel gives. The lanes also settle the
-// pairs whose boxes overlap but whose polygons are plainly apart (the scalar rules give
-// no overlap for them, see `separate`). A lane whose pair leaves these cases
-// (containment, four or more crossings, a vertex exactly on an edge line, a short chord,
-// more than 8 vertices) is recomputed by intersect_convex itself: there is one rule
-// book, and the batch only runs its commonest chapters faster.
+// and runs the two-crossing path of overlap.cpp (two_crossings, and its many-crossings
+// branch for four or more) step for step: the same IEEE operations on the same operands
+// in the same order (no FMA: -ffp-contract=off), so each lane's result has the bits the
+// scalar kernel gives. The lanes also settle the pairs whose boxes overlap but whose
+// polygons are plainly apart (the scalar rules give no overlap for them, see
+// `separate`). A lane whose pair leaves these cases (containment, a round-off tie in the
+// crossings, a vertex exactly on an edge line, a short chord, more than 8 vertices) is
+// recomputed by intersect_convex itself: there is one rule book, and the batch only runs
+// its commonest chapters faster.
 //
 // Layout: lane l = pair l. Vertex i of polygon a of every pair is one register
 // (ax[i], ay[i]), filled by transposing the eight pairs' vertex arrays (8x8 blocks of
-// doubles), not by gathers. Side matrix entries are stored as db[8k + i][lane] and the
-// few entries a lane needs later are gathered with per-lane indices.
+// doubles), not by gathers. The side matrices are reduced to their sign bits as they are
+// formed; the few vertices and side values a lane needs later (at its crossings) are
+// picked from the vertex registers by per-lane indices with trees of blends (select8)
+// and the side values formed again, not gathered from stored matrices.
 #include "polydem/overlap.hpp"
 
 #include <algorithm>
@@ -41,7 +44,8 @@ constexpr int kLanes = 8;  // pairs per pass
 constexpr int kVerts = overlap_rules::kTwoCrossingMaxVertices;  // as two_crossings in overlap.cpp
 static_assert(kVerts == 8, "a polygon's vertices are the eight lanes of one register");
 
-const bool g_cpu_batch = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd");
+const bool g_cpu_batch =
+    __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512bw");
 const bool g_cpu_vbmi2 = g_cpu_batch && __builtin_cpu_supports("avx512vbmi2");
 bool g_use_vbmi2 = g_cpu_vbmi2;  // detail::set_overlap_batch_vbmi2
 
@@ -53,7 +57,7 @@ bool g_use_vbmi2 = g_cpu_vbmi2;  // detail::set_overlap_batch_vbmi2
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wpsabi"
 
-#define POLYDEM_BATCH_TARGET __attribute__((target("avx512f,avx512cd"), always_inline)) inline
+#define POLYDEM_BATCH_TARGET __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline
 
 // The lane results are stored as Overlap's fields in this order (see batch8's end).
 static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 && offsetof(Overlap, p1) == 24 &&
@@ -131,6 +135,13 @@ POLYDEM_BATCH_TARGET G3v piece8(__m512d ux, __m512d uy, __m512d vx, __m512d vy) 
   return {c, _mm512_mul_pd(_mm512_add_pd(ux, vx), c), _mm512_mul_pd(_mm512_add_pd(uy, vy), c)};
 }
 
+// s += t in the lanes of k (the sums of the pieces of one kind, in many_crossings' order).
+POLYDEM_BATCH_TARGET void add_masked(G3v& s, __mmask8 k, const G3v& t) {
+  s.a = _mm512_mask_add_pd(s.a, k, s.a, t.a);
+  s.x = _mm512_mask_add_pd(s.x, k, s.x, t.x);
+  s.y = _mm512_mask_add_pd(s.y, k, s.y, t.y);
+}
+
 // The fixed tree order of chain_sum in overlap.cpp.
 POLYDEM_BATCH_TARGET __m512d tree8(const __m512d* l) {
   return _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(l[0], l[4]), _mm512_add_pd(l[2], l[6])),
@@ -148,11 +159,12 @@ POLYDEM_BATCH_TARGET __m512i next_index(__m512i k, __m512i cnt) {
   return _mm512_maskz_mov_epi64(_mm512_cmpneq_epi64_mask(k1, cnt), k1);
 }
 
-// chain_masks + chain_sum of overlap.cpp per lane: the edges strictly between `from` and
-// `to` with weight +1, or edge `from` with weight -1 when from == to; the eight vertex
-// terms summed in the fixed tree ((l0 + l4) + (l2 + l6)) + ((l1 + l5) + (l3 + l7)).
-// Terms of vertices >= nmax (no lane has them) are +0, as the masks would make them.
-POLYDEM_BATCH_TARGET G3v chain8(const Poly8& p, __m512i n, int nmax, __m512i from, __m512i to) {
+// chain_masks of overlap.cpp per lane: the edges strictly between `from` and `to` with
+// weight +1 (pos), or edge `from` with weight -1 (neg) when from == to.
+struct Weights {
+  __m512i pos, neg;
+};
+POLYDEM_BATCH_TARGET Weights chain_masks8(__m512i n, __m512i from, __m512i to) {
   const __m512i one = _mm512_set1_epi64(1);
   const __mmask8 same = _mm512_cmpeq_epi64_mask(from, to);
   const __m512i f1 = _mm512_add_epi64(from, one);
@@ -163,28 +175,103 @@ POLYDEM_BATCH_TARGET G3v chain8(const Poly8& p, __m512i n, int nmax, __m512i fro
   const __m512i all = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
   const __m512i rot = _mm512_and_si512(
       _mm512_or_si512(_mm512_sllv_epi64(low, s), _mm512_srlv_epi64(low, _mm512_sub_epi64(n, s))), all);
-  const __m512i pos = _mm512_maskz_mov_epi64(static_cast<__mmask8>(~same), rot);
-  const __m512i neg = _mm512_maskz_mov_epi64(same, _mm512_sllv_epi64(one, from));
-  const __m512d z = _mm512_setzero_pd();
-  __m512d la[8], lx[8], ly[8];
-  for (int i = nmax; i < kVerts; ++i) la[i] = lx[i] = ly[i] = z;
-  for (int i = 0; i < nmax; ++i) {
-    const __m512i bit = _mm512_set1_epi64(std::int64_t(1) << i);
-    const __mmask8 mp = _mm512_test_epi64_mask(pos, bit), mn = _mm512_test_epi64_mask(neg, bit);
-    const __m512d c = _mm512_sub_pd(_mm512_mul_pd(p.x[i], p.ey[i]), _mm512_mul_pd(p.y[i], p.ex[i]));
-    const __m512d mx = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(p.x[i], p.x[i]), p.ex[i]), c);
-    const __m512d my = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(p.y[i], p.y[i]), p.ey[i]), c);
-    la[i] = _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, c), mn, z, c);
-    lx[i] = _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, mx), mn, z, mx);
-    ly[i] = _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, my), mn, z, my);
-  }
-  return {tree8(la), tree8(lx), tree8(ly)};
+  return {_mm512_maskz_mov_epi64(static_cast<__mmask8>(~same), rot),
+          _mm512_maskz_mov_epi64(same, _mm512_sllv_epi64(one, from))};
 }
 
-// Per-lane element [q][lane] of an array laid out as rows of eight lanes, in the lanes
-// of `m` (others 0: their indices need not be in range and are not read).
-POLYDEM_BATCH_TARGET __m512d pick(const double* rows, __m512i q, __m512i lane, __mmask8 m) {
-  return _mm512_mask_i64gather_pd(_mm512_setzero_pd(), m, _mm512_add_epi64(_mm512_slli_epi64(q, 3), lane), rows, 8);
+// Vertex i's term of chain_sum, weighted by w (+0 where the weight is 0, and for
+// vertices >= nmax, which no lane has).
+POLYDEM_BATCH_TARGET G3v term8(const Poly8& p, int nmax, Weights w, int i) {
+  const __m512d z = _mm512_setzero_pd();
+  if (i >= nmax) return {z, z, z};
+  const __m512i bit = _mm512_set1_epi64(std::int64_t(1) << i);
+  const __mmask8 mp = _mm512_test_epi64_mask(w.pos, bit), mn = _mm512_test_epi64_mask(w.neg, bit);
+  const __m512d c = _mm512_sub_pd(_mm512_mul_pd(p.x[i], p.ey[i]), _mm512_mul_pd(p.y[i], p.ex[i]));
+  const __m512d mx = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(p.x[i], p.x[i]), p.ex[i]), c);
+  const __m512d my = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(p.y[i], p.y[i]), p.ey[i]), c);
+  return {_mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, c), mn, z, c),
+          _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, mx), mn, z, mx),
+          _mm512_mask_sub_pd(_mm512_maskz_mov_pd(mp, my), mn, z, my)};
+}
+POLYDEM_BATCH_TARGET G3v add8(const G3v& u, const G3v& v) {
+  return {_mm512_add_pd(u.a, v.a), _mm512_add_pd(u.x, v.x), _mm512_add_pd(u.y, v.y)};
+}
+
+// chain_sum of overlap.cpp per lane: the vertex terms in the fixed tree
+// ((l0 + l4) + (l2 + l6)) + ((l1 + l5) + (l3 + l7)), formed in registers (an array of
+// terms zeroed past nmax became memset calls, and every live register spilled around them).
+POLYDEM_BATCH_TARGET G3v chain8(const Poly8& p, int nmax, Weights w) {
+  const G3v l0 = term8(p, nmax, w, 0), l1 = term8(p, nmax, w, 1), l2 = term8(p, nmax, w, 2), l3 = term8(p, nmax, w, 3);
+  const G3v l4 = term8(p, nmax, w, 4), l5 = term8(p, nmax, w, 5), l6 = term8(p, nmax, w, 6), l7 = term8(p, nmax, w, 7);
+  return add8(add8(add8(l0, l4), add8(l2, l6)), add8(add8(l1, l5), add8(l3, l7)));
+}
+
+// The topology of lanes with four or more crossings (many_crossings of overlap.cpp, whose
+// checks and weights these are, lane by lane): the entering and leaving crossing bits,
+// the edge weights of both polygons, and the lanes whose topology does not check out.
+struct Many {
+  __m512i xe, xl;
+  Weights wb, wa;
+  __mmask8 bad;
+};
+
+// Lane l's eight bits of a byte mask (bit 8l + k of k): the value of the lane's row k.
+POLYDEM_BATCH_TARGET __m512i byte_bits(__mmask64 k) {
+  return _mm512_cvtepu8_epi64(_mm_cvtsi64_si128(static_cast<long long>(_cvtmask64_u64(k))));
+}
+// column_bits of overlap.cpp: OR of each lane's eight bytes, and the lanes where some
+// column has two bits.
+POLYDEM_BATCH_TARGET __m512i column_bits8(__m512i x, __m512i& dup) {
+  __m512i y = _mm512_or_si512(x, _mm512_srli_epi64(x, 32));
+  __m512i d = _mm512_and_si512(x, _mm512_srli_epi64(x, 32));
+  d = _mm512_or_si512(d, _mm512_and_si512(_mm512_and_si512(y, _mm512_srli_epi64(y, 16)), _mm512_set1_epi64(0xffff)));
+  y = _mm512_or_si512(y, _mm512_srli_epi64(y, 16));
+  d = _mm512_or_si512(d, _mm512_and_si512(_mm512_and_si512(y, _mm512_srli_epi64(y, 8)), _mm512_set1_epi64(0xff)));
+  y = _mm512_or_si512(y, _mm512_srli_epi64(y, 8));
+  dup = _mm512_or_si512(dup, d);
+  return _mm512_and_si512(y, _mm512_set1_epi64(0xff));
+}
+// rotate_down of overlap.cpp: bit k of the result is bit k + 1 of s (cyclic in cnt bits).
+POLYDEM_BATCH_TARGET __m512i rotate_down8(__m512i s, __m512i cnt) {
+  const __m512i one = _mm512_set1_epi64(1);
+  return _mm512_or_si512(_mm512_srli_epi64(s, 1),
+                         _mm512_sllv_epi64(_mm512_and_si512(s, one), _mm512_sub_epi64(cnt, one)));
+}
+// The state checks of many_crossings along one polygon of cnt vertices: s = its vertices
+// inside the other polygon, in / out = its edges where it enters / leaves the other (an
+// edge with both is entered first). Nonzero where they fail.
+POLYDEM_BATCH_TARGET __m512i state_errors(__m512i s, __m512i out, __m512i in, __m512i cnt) {
+  const __m512i t1 = _mm512_and_si512(in, s);                           // entering from inside
+  const __m512i t2 = _mm512_andnot_si512(_mm512_or_si512(in, s), out);  // leaving alone, from outside
+  const __m512i t3 = _mm512_xor_si512(rotate_down8(s, cnt), _mm512_xor_si512(s, _mm512_xor_si512(out, in)));
+  return _mm512_or_si512(_mm512_or_si512(t1, t2), t3);
+}
+
+POLYDEM_BATCH_TARGET Many many_topology(__m512i xm, __m512i NB, __m512i NA, __m512i n, __m512i m) {
+  const __m512i one = _mm512_set1_epi64(1), ones8 = _mm512_set1_epi8(1);
+  Many r;
+  r.xe = _mm512_and_si512(xm, NB);
+  r.xl = _mm512_andnot_si512(NB, xm);
+  __mmask8 bad = _mm512_test_epi64_mask(r.xe, NA) | _mm512_test_epi64_mask(r.xl, _mm512_andnot_si512(NA, r.xl));
+  // At most one E and one L crossing on each edge of b (a row) and of a (a column).
+  const __mmask64 rows2 = _mm512_test_epi8_mask(r.xe, _mm512_sub_epi8(r.xe, ones8)) |
+                          _mm512_test_epi8_mask(r.xl, _mm512_sub_epi8(r.xl, ones8));
+  const __m512i rows2v = byte_bits(rows2);
+  __m512i dup = rows2v;
+  const __m512i eb = byte_bits(_mm512_test_epi8_mask(r.xe, r.xe)), lb = byte_bits(_mm512_test_epi8_mask(r.xl, r.xl));
+  const __m512i allm = _mm512_sub_epi64(_mm512_sllv_epi64(one, m), one);
+  const __m512i alln = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
+  const __m512i sb = _mm512_andnot_si512(byte_bits(_mm512_test_epi8_mask(NB, NB)), allm);
+  const __m512i ea = column_bits8(r.xe, dup), la = column_bits8(r.xl, dup);
+  __m512i unused = _mm512_setzero_si512();
+  const __m512i sa = _mm512_andnot_si512(column_bits8(NA, unused), alln);
+  // b enters a at E (out -> in along b), a enters b at L.
+  const __m512i err = _mm512_or_si512(_mm512_or_si512(dup, state_errors(sb, lb, eb, m)), state_errors(sa, ea, la, n));
+  bad |= _mm512_test_epi64_mask(err, err);
+  r.wb = {_mm512_andnot_si512(_mm512_or_si512(eb, lb), sb), _mm512_and_si512(eb, lb)};
+  r.wa = {_mm512_andnot_si512(_mm512_or_si512(ea, la), sa), _mm512_and_si512(ea, la)};
+  r.bad = bad;
+  return r;
 }
 
 // Index of the lowest set bit (x != 0; 63 for x == 0: such a lane is not live, and every
@@ -192,6 +279,56 @@ POLYDEM_BATCH_TARGET __m512d pick(const double* rows, __m512i q, __m512i lane, _
 POLYDEM_BATCH_TARGET __m512i lowest_bit(__m512i x) {
   const __m512i iso = _mm512_and_si512(x, _mm512_sub_epi64(_mm512_setzero_si512(), x));
   return _mm512_and_si512(_mm512_sub_epi64(_mm512_set1_epi64(63), _mm512_lzcnt_epi64(iso)), _mm512_set1_epi64(63));
+}
+
+// Row k[lane] of eight rows of lanes, per lane (lanes of k beyond 7 are not used): a tree
+// of blends on the bits of k. The vertex data of one lane is a column of the Poly8
+// registers, so this replaces a gather (slower on the CPUs this runs on).
+struct Sel {
+  __mmask8 b0, b1, b2;
+};
+POLYDEM_BATCH_TARGET Sel sel_of(__m512i k) {
+  return {_mm512_test_epi64_mask(k, _mm512_set1_epi64(1)), _mm512_test_epi64_mask(k, _mm512_set1_epi64(2)),
+          _mm512_test_epi64_mask(k, _mm512_set1_epi64(4))};
+}
+POLYDEM_BATCH_TARGET __m512d select8(const __m512d* r, Sel s) {
+  const __m512d r01 = _mm512_mask_blend_pd(s.b0, r[0], r[1]), r23 = _mm512_mask_blend_pd(s.b0, r[2], r[3]);
+  const __m512d r45 = _mm512_mask_blend_pd(s.b0, r[4], r[5]), r67 = _mm512_mask_blend_pd(s.b0, r[6], r[7]);
+  return _mm512_mask_blend_pd(s.b2, _mm512_mask_blend_pd(s.b1, r01, r23), _mm512_mask_blend_pd(s.b1, r45, r67));
+}
+
+// The crossing of bit q = 8k + i of the crossing matrix, in the lanes of `live`: on b's
+// edge k from b_k to b_l, through a's edge i, at P = b_k + t e_k with
+// t = db[k][i] / (db[k][i] - db[l][i]) (two_crossings' formula), and its boundary
+// pieces: if b enters a there, P -> b_l (b's) and a_i -> P (a's); if it leaves,
+// b_k -> P and P -> a_{i+1}.
+struct Crossing {
+  __m512i k, i;
+  __m512d px, py;
+  G3v enter_b, enter_a, leave_b, leave_a;
+};
+POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
+                                        __m512i q) {
+  Crossing c;
+  c.k = _mm512_srli_epi64(q, 3);
+  c.i = _mm512_and_si512(q, _mm512_set1_epi64(7));
+  const __m512i l = next_index(c.k, m), j = next_index(c.i, n);
+  const Sel sk = sel_of(c.k), sl = sel_of(l), si = sel_of(c.i), sj = sel_of(j);
+  const __m512d bx = select8(B.x, sk), by = select8(B.y, sk), blx = select8(B.x, sl), bly = select8(B.y, sl);
+  const __m512d ax = select8(A.x, si), ay = select8(A.y, si), aex = select8(A.ex, si), aey = select8(A.ey, si);
+  // db[k][i] and db[l][i] formed again as side_matrix8 forms them (the same bits): cheaper
+  // than storing the whole matrix to gather two entries from it.
+  const __m512d d = _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, bx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, by)));
+  const __m512d dn =
+      _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, blx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, bly)));
+  const __m512d t = _mm512_maskz_div_pd(live, d, _mm512_sub_pd(d, dn));
+  c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, select8(B.ex, sk)));
+  c.py = _mm512_add_pd(by, _mm512_mul_pd(t, select8(B.ey, sk)));
+  c.enter_b = piece8(c.px, c.py, blx, bly);
+  c.enter_a = piece8(ax, ay, c.px, c.py);
+  c.leave_b = piece8(bx, by, c.px, c.py);
+  c.leave_a = piece8(c.px, c.py, select8(A.x, sj), select8(A.y, sj));
+  return c;
 }
 
 struct SideBits {
@@ -208,36 +345,34 @@ struct SideBits {
 // exact zero sends the lane to the scalar kernel (tiny == 0, which underflow can only
 // make more cautious), and NaN cannot occur for finite coordinates below
 // kTameCoordinate (`tame`; lanes with a NaN coordinate are handed over before this).
-#define POLYDEM_SIDE_MATRIX8(NAME, TARGET, SHIFT_IN)                                                          \
-  __attribute__((target(TARGET))) void NAME(const Poly8& A, const Poly8& B, int nmax, int mmax,               \
-                                            double (*db)[kLanes], SideBits& out) {                            \
-    __m512i NB = _mm512_setzero_si512(), NA = _mm512_setzero_si512();                                        \
-    __m512d tiny = _mm512_set1_pd(1.0);                                                                       \
-    const __m128i skip = _mm_cvtsi32_si128(kVerts - nmax);                                                    \
-    for (int k = mmax - 1; k >= 0; --k) {                                                                     \
-      NB = _mm512_sll_epi64(NB, skip);                                                                        \
-      NA = _mm512_sll_epi64(NA, skip);                                                                        \
-      const __m512d bx = B.x[k], by = B.y[k], bex = B.ex[k], bey = B.ey[k];                                   \
-      for (int i = nmax - 1; i >= 0; --i) {                                                                   \
-        const __m512d dx = _mm512_sub_pd(A.x[i], bx);                                                         \
-        const __m512d dy = _mm512_sub_pd(A.y[i], by);                                                         \
-        const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(A.ey[i], dx), _mm512_mul_pd(A.ex[i], dy));             \
-        const __m512d va = _mm512_sub_pd(_mm512_mul_pd(bex, dy), _mm512_mul_pd(bey, dx));                     \
-        _mm512_store_pd(db[8 * k + i], vb);                                                                   \
-        tiny = _mm512_min_pd(tiny, _mm512_abs_pd(_mm512_mul_pd(vb, va)));                                     \
-        NB = SHIFT_IN(NB, _mm512_castpd_si512(vb));                                                           \
-        NA = SHIFT_IN(NA, _mm512_castpd_si512(va));                                                           \
-      }                                                                                                       \
-    }                                                                                                         \
-    out.nb = NB;                                                                                              \
-    out.na = NA;                                                                                              \
-    out.tiny = tiny;                                                                                          \
+#define POLYDEM_SIDE_MATRIX8(NAME, TARGET, SHIFT_IN)                                                             \
+  __attribute__((target(TARGET))) void NAME(const Poly8& A, const Poly8& B, int nmax, int mmax, SideBits& out) { \
+    __m512i NB = _mm512_setzero_si512(), NA = _mm512_setzero_si512();                                            \
+    __m512d tiny = _mm512_set1_pd(1.0);                                                                          \
+    const __m128i skip = _mm_cvtsi32_si128(kVerts - nmax);                                                       \
+    for (int k = mmax - 1; k >= 0; --k) {                                                                        \
+      NB = _mm512_sll_epi64(NB, skip);                                                                           \
+      NA = _mm512_sll_epi64(NA, skip);                                                                           \
+      const __m512d bx = B.x[k], by = B.y[k], bex = B.ex[k], bey = B.ey[k];                                      \
+      for (int i = nmax - 1; i >= 0; --i) {                                                                      \
+        const __m512d dx = _mm512_sub_pd(A.x[i], bx);                                                            \
+        const __m512d dy = _mm512_sub_pd(A.y[i], by);                                                            \
+        const __m512d vb = _mm512_sub_pd(_mm512_mul_pd(A.ey[i], dx), _mm512_mul_pd(A.ex[i], dy));                \
+        const __m512d va = _mm512_sub_pd(_mm512_mul_pd(bex, dy), _mm512_mul_pd(bey, dx));                        \
+        tiny = _mm512_min_pd(tiny, _mm512_abs_pd(_mm512_mul_pd(vb, va)));                                        \
+        NB = SHIFT_IN(NB, _mm512_castpd_si512(vb));                                                              \
+        NA = SHIFT_IN(NA, _mm512_castpd_si512(va));                                                              \
+      }                                                                                                          \
+    }                                                                                                            \
+    out.nb = NB;                                                                                                 \
+    out.na = NA;                                                                                                 \
+    out.tiny = tiny;                                                                                             \
   }
 // acc << 1 | sign bit of v: three instructions on AVX-512F, one with VBMI2's double shift.
 #define POLYDEM_SHIFT_IN_F(acc, v) _mm512_or_si512(_mm512_add_epi64(acc, acc), _mm512_srli_epi64(v, 63))
 #define POLYDEM_SHIFT_IN_VBMI2(acc, v) _mm512_shldi_epi64(acc, v, 1)
-POLYDEM_SIDE_MATRIX8(side_matrix8, "avx512f,avx512cd", POLYDEM_SHIFT_IN_F)
-POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512vbmi2", POLYDEM_SHIFT_IN_VBMI2)
+POLYDEM_SIDE_MATRIX8(side_matrix8, "avx512f,avx512cd,avx512bw", POLYDEM_SHIFT_IN_F)
+POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512bw,avx512vbmi2", POLYDEM_SHIFT_IN_VBMI2)
 #undef POLYDEM_SIDE_MATRIX8
 #undef POLYDEM_SHIFT_IN_F
 #undef POLYDEM_SHIFT_IN_VBMI2
@@ -245,8 +380,8 @@ POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512vbmi2", POLYDEM
 // Eight pairs (all with 3..8 vertices). Writes *out[l], *hit[l] of the lanes it settles
 // (straight into the caller's arrays) and returns the mask of the lanes left to
 // intersect_convex.
-__attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* q, Overlap* const* out,
-                                                            bool* const* hit) {
+__attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* q, Overlap* const* out,
+                                                                     bool* const* hit) {
   alignas(64) std::int64_t na[kLanes], nb[kLanes];
   const double* pa[kLanes];
   const double* pb[kLanes];
@@ -257,7 +392,6 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     pb[l] = &q[l].b[0].x;
   }
   const __m512i n = _mm512_load_si512(na), m = _mm512_load_si512(nb);
-  const __m512i lane = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
 
   // Local origin o = a[0] of each pair (overlap.cpp: for round-off).
   alignas(64) double o_x[kLanes], o_y[kLanes];
@@ -266,6 +400,11 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     o_y[l] = pa[l][1];
   }
   const __m512d ox = _mm512_load_pd(o_x), oy = _mm512_load_pd(o_y);
+  int nmax = 0, mmax = 0;
+  for (int l = 0; l < kLanes; ++l) {
+    nmax = std::max(nmax, static_cast<int>(na[l]));
+    mmax = std::max(mmax, static_cast<int>(nb[l]));
+  }
   Poly8 A, B;
   load8(pa, na, n, ox, oy, A);
   load8(pb, nb, m, ox, oy, B);
@@ -278,18 +417,12 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
               _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ)));
 
   // Side matrices (side_matrix8) and their violation bits, cleared where no entry exists.
-  alignas(64) double db[kVerts * kVerts][kLanes];
-  int nmax = 0, mmax = 0;
-  for (int l = 0; l < kLanes; ++l) {
-    nmax = std::max(nmax, static_cast<int>(na[l]));
-    mmax = std::max(mmax, static_cast<int>(nb[l]));
-  }
   SideBits sb;
-  (g_use_vbmi2 ? side_matrix8_vbmi2 : side_matrix8)(A, B, nmax, mmax, db, sb);
+  (g_use_vbmi2 ? side_matrix8_vbmi2 : side_matrix8)(A, B, nmax, mmax, sb);
   __m512i NB = sb.nb, NA = sb.na;
   const __m512d tiny = sb.tiny;
   // Bits of the entries that exist (k < m, i < n).
-  const __m512i one = _mm512_set1_epi64(1), seven = _mm512_set1_epi64(7);
+  const __m512i one = _mm512_set1_epi64(1);
   const __m512i valid = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
   __m512i exists = _mm512_setzero_si512();
   for (int k = 0; k < kVerts; ++k)
@@ -304,79 +437,110 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
   const __m512d z = _mm512_setzero_pd();
   const __mmask8 zero = _mm512_cmp_pd_mask(tiny, z, _CMP_EQ_OQ) | static_cast<__mmask8>(~tame) | odd;
 
-  // Crossing matrix xm (bit 8k + i: b's edge k crosses a's edge i), as in two_crossings.
-  const __m512i byte = _mm512_set1_epi64(0xff);
-  const __m512i nm1 = _mm512_sub_epi64(n, one);
-  __m512i xm = _mm512_setzero_si512();
-  __mmask8 all_beyond = 0xff;  // lanes where each edge of b lies beyond one of a's edge lines
-  for (int k = 0; k < kVerts; ++k) {
-    const __m512i sk = _mm512_set1_epi64(8 * k);
-    const __mmask8 wrap = (k + 1 < kVerts) ? static_cast<__mmask8>(~B.has[k + 1]) : __mmask8(0xff);
-    const __m512i sl = _mm512_maskz_mov_epi64(static_cast<__mmask8>(~wrap), _mm512_set1_epi64(8 * (k + 1)));
-    const __m512i nbk = _mm512_and_si512(_mm512_srlv_epi64(NB, sk), byte);
-    const __m512i nbl = _mm512_and_si512(_mm512_srlv_epi64(NB, sl), byte);
-    const __m512i nak = _mm512_and_si512(_mm512_srlv_epi64(NA, sk), byte);
-    const __m512i cb = _mm512_xor_si512(nbk, nbl);
-    all_beyond &= static_cast<__mmask8>(_mm512_test_epi64_mask(nbk, nbl) | ~B.has[k]);
-    const __m512i rot = _mm512_or_si512(_mm512_srli_epi64(nak, 1), _mm512_sllv_epi64(nak, nm1));
-    const __m512i ca = _mm512_and_si512(_mm512_xor_si512(nak, rot), valid);
-    xm = _mm512_mask_or_epi64(xm, B.has[k], xm, _mm512_sllv_epi64(_mm512_and_si512(cb, ca), sk));
-  }
+  // Crossing matrix xm (bit 8k + i: b's edge k crosses a's edge i), as in two_crossings,
+  // all rows k at once as the bytes of a lane: row k of NB against row k + 1 (row 0 for
+  // the last, k = m - 1), and row k of NA against itself turned by one vertex of a.
+  const __m512i ones_b = _mm512_set1_epi64(0x0101010101010101), low7_b = _mm512_set1_epi64(0x7f7f7f7f7f7f7f7f);
+  const __m512i rows = _mm512_sub_epi64(_mm512_sllv_epi64(one, _mm512_slli_epi64(m, 3)), one);  // bytes k < m
+  const __m512i nb_next = _mm512_or_si512(
+      _mm512_srli_epi64(NB, 8),
+      _mm512_sllv_epi64(_mm512_and_si512(NB, _mm512_set1_epi64(0xff)), _mm512_slli_epi64(_mm512_sub_epi64(m, one), 3)));
+  __m512i valid_b = _mm512_or_si512(valid, _mm512_slli_epi64(valid, 8));
+  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 16));
+  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 32));
+  const __m512i na_turned = _mm512_or_si512(_mm512_and_si512(_mm512_srli_epi64(NA, 1), low7_b),
+                                            _mm512_sllv_epi64(_mm512_and_si512(NA, ones_b), _mm512_sub_epi64(n, one)));
+  const __m512i cb = _mm512_xor_si512(NB, nb_next);                               // lines i crossed by b's edge k
+  const __m512i ca = _mm512_and_si512(_mm512_xor_si512(NA, na_turned), valid_b);  // a's edges i crossing line k
+  const __m512i xm = _mm512_and_si512(_mm512_and_si512(cb, ca), rows);
+  // Lanes where each edge k of b has both end points beyond one edge line of a.
+  const __m512i beyond = _mm512_movm_epi8(_mm512_test_epi8_mask(NB, nb_next));
+  const __mmask8 all_beyond = _mm512_cmpeq_epi64_mask(
+      _mm512_or_si512(beyond, _mm512_andnot_si512(rows, _mm512_set1_epi64(-1))), _mm512_set1_epi64(-1));
   const __m512i rest = _mm512_and_si512(xm, _mm512_sub_epi64(xm, one));
   const __m512i rest2 = _mm512_and_si512(rest, _mm512_sub_epi64(rest, one));
   const __mmask8 no_crossing = _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512());
-  const __mmask8 not_two = no_crossing | _mm512_cmpeq_epi64_mask(rest, _mm512_setzero_si512()) |
-                           _mm512_cmpneq_epi64_mask(rest2, _mm512_setzero_si512());
+  const __mmask8 below_two = no_crossing | _mm512_cmpeq_epi64_mask(rest, _mm512_setzero_si512());
+  const __mmask8 many = _mm512_cmpneq_epi64_mask(rest2, _mm512_setzero_si512());  // three or more
   const __m512i q0 = lowest_bit(xm), q1 = lowest_bit(rest);
   const __m512i e0 = _mm512_and_si512(_mm512_srlv_epi64(NB, q0), one);
   const __m512i e1 = _mm512_and_si512(_mm512_srlv_epi64(NB, q1), one);
   const __mmask8 first_enters = _mm512_cmpeq_epi64_mask(e0, one);
-  const __m512i qe = _mm512_mask_blend_epi64(first_enters, q1, q0), ql = _mm512_mask_blend_epi64(first_enters, q0, q1);
+  __m512i qe = _mm512_mask_blend_epi64(first_enters, q1, q0), ql = _mm512_mask_blend_epi64(first_enters, q0, q1);
   const __m512i okv = _mm512_and_si512(
       _mm512_and_si512(_mm512_xor_si512(e0, e1), _mm512_andnot_si512(_mm512_srlv_epi64(NA, qe), one)),
       _mm512_srlv_epi64(NA, ql));
-  const __mmask8 not_ok = _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512());
+  // Two crossings: one enters, one leaves, a's signs agree (two_crossings' check).
+  const __mmask8 not_ok =
+      static_cast<__mmask8>(~many & _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512()));
+  // More: many_crossings' checks; its first E and L crossings take the places of P1, P2.
+  Many mc{};
+  mc.bad = many;
+  const bool any_many = (many & ~apart & ~zero) != 0;
+  if (any_many) {
+    mc = many_topology(xm, NB, NA, n, m);
+    mc.bad &= many;
+    qe = _mm512_mask_blend_epi64(many, qe, lowest_bit(mc.xe));
+    ql = _mm512_mask_blend_epi64(many, ql, lowest_bit(mc.xl));
+  }
   // Boxes that overlap around polygons that do not (8 % of the step's candidates): no
   // crossing, so two_crossings hands the pair to chains_core. There, when each edge of b
   // has both end points beyond a common edge line of a (the line may differ per edge),
-  // no edge of b is whole or crossing, so nothing of b's boundary is inside a, and the
-  // first vertex of a outside an edge line of b (NA != 0) makes it return false before
-  // writing anything: the lane's result is Overlap{} without overlap, as for boxes
-  // apart. Lanes where b might be inside a, or a inside b, stay general.
-  const __mmask8 separate =
-      static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & _mm512_test_epi64_mask(NA, NA));
-  __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | not_two | not_ok));
+  // no edge of b is whole or crossing, so nothing of b's boundary is inside a, and with
+  // every vertex of a outside an edge line of b (no column of NA empty) it returns false
+  // before writing anything: the lane's result is Overlap{} without overlap, as for boxes
+  // apart. Lanes where b might be inside a, or a inside b (or, at a round-off tie, some
+  // vertices of a inside b and some not: chains_core asks the robust path), stay general.
+  __m512i unused_dup = _mm512_setzero_si512();
+  const __mmask8 a_outside =
+      _mm512_cmpeq_epi64_mask(column_bits8(NA, unused_dup), _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one));
+  const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & a_outside);
+  __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | below_two | not_ok | mc.bad));
   __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
 
   unsigned left = general;
   if (live != 0) {
-    // Crossing points on b's edges k1 (entering) and k2 (leaving).
-    const __m512i k1 = _mm512_srli_epi64(qe, 3), i1 = _mm512_and_si512(qe, seven);
-    const __m512i k2 = _mm512_srli_epi64(ql, 3), i2 = _mm512_and_si512(ql, seven);
-    const __m512i l1 = next_index(k1, m), l2 = next_index(k2, m), j2 = next_index(i2, n);
-    const double* dbr = &db[0][0];
-    const __m512d d1 = pick(dbr, qe, lane, live);
-    const __m512d d1n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l1, 3), i1), lane, live);
-    const __m512d d2 = pick(dbr, ql, lane, live);
-    const __m512d d2n = pick(dbr, _mm512_add_epi64(_mm512_slli_epi64(l2, 3), i2), lane, live);
-    const __m512d t1 = _mm512_maskz_div_pd(live, d1, _mm512_sub_pd(d1, d1n));
-    const __m512d t2 = _mm512_maskz_div_pd(live, d2, _mm512_sub_pd(d2, d2n));
-    // Per-lane vertex data straight from the [vertex][lane] registers' memory.
-    const auto rows = [](const __m512d* v) { return reinterpret_cast<const double*>(v); };
-    const __m512d bxk1 = pick(rows(B.x), k1, lane, live), byk1 = pick(rows(B.y), k1, lane, live);
-    const __m512d bxk2 = pick(rows(B.x), k2, lane, live), byk2 = pick(rows(B.y), k2, lane, live);
-    const __m512d p1x = _mm512_add_pd(bxk1, _mm512_mul_pd(t1, pick(rows(B.ex), k1, lane, live)));
-    const __m512d p1y = _mm512_add_pd(byk1, _mm512_mul_pd(t1, pick(rows(B.ey), k1, lane, live)));
-    const __m512d p2x = _mm512_add_pd(bxk2, _mm512_mul_pd(t2, pick(rows(B.ex), k2, lane, live)));
-    const __m512d p2y = _mm512_add_pd(byk2, _mm512_mul_pd(t2, pick(rows(B.ey), k2, lane, live)));
-
-    // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1 (Green's theorem).
-    const G3v g1 = piece8(p1x, p1y, pick(rows(B.x), l1, lane, live), pick(rows(B.y), l1, lane, live));
-    const G3v gb = chain8(B, m, mmax, k1, k2);
-    const G3v g2 = piece8(bxk2, byk2, p2x, p2y);
-    const G3v g3 = piece8(p2x, p2y, pick(rows(A.x), j2, lane, live), pick(rows(A.y), j2, lane, live));
-    const G3v ga = chain8(A, n, nmax, i2, i1);
-    const G3v g4 = piece8(pick(rows(A.x), i1, lane, live), pick(rows(A.y), i1, lane, live), p1x, p1y);
+    // Crossing points P1 on b's edge k1 (entering, through a's edge i1) and P2 on k2
+    // (leaving, through i2). Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1
+    // (Green's theorem); the pieces not used are dropped by the compiler.
+    const Crossing c1 = crossing8(A, B, n, m, live, qe), c2 = crossing8(A, B, n, m, live, ql);
+    const __m512d p1x = c1.px, p1y = c1.py, p2x = c2.px, p2y = c2.py;
+    G3v g1 = c1.enter_b, g2 = c2.leave_b, g3 = c2.leave_a, g4 = c1.enter_a;
+    Weights w_b = chain_masks8(m, c1.k, c2.k), w_a = chain_masks8(n, c2.i, c1.i);
+    // Sums of the E and the L crossing points (S = sum L - sum E) and their count.
+    __m512d sex = p1x, sey = p1y, slx = p2x, sly = p2y;
+    __m512i crossings = _mm512_set1_epi64(2);
+    const __mmask8 more = live & many;
+    if (more != 0) {
+      // The lanes' further crossings, in ascending bit order as in many_crossings: E ones
+      // add to g1, g4 and the E points, L ones to g2, g3 and the L points.
+      w_b = {_mm512_mask_blend_epi64(more, w_b.pos, mc.wb.pos), _mm512_mask_blend_epi64(more, w_b.neg, mc.wb.neg)};
+      w_a = {_mm512_mask_blend_epi64(more, w_a.pos, mc.wa.pos), _mm512_mask_blend_epi64(more, w_a.neg, mc.wa.neg)};
+      // One E and one L crossing per round (their chains are independent, so they overlap),
+      // in the lanes that have them.
+      __m512i xe = _mm512_maskz_and_epi64(more, mc.xe, _mm512_sub_epi64(mc.xe, one));  // after the first
+      __m512i xl = _mm512_maskz_and_epi64(more, mc.xl, _mm512_sub_epi64(mc.xl, one));
+      for (;;) {
+        const __mmask8 ke = _mm512_test_epi64_mask(xe, xe), kl = _mm512_test_epi64_mask(xl, xl);
+        if ((ke | kl) == 0) break;
+        const Crossing ce = crossing8(A, B, n, m, ke, lowest_bit(xe));
+        const Crossing cl = crossing8(A, B, n, m, kl, lowest_bit(xl));
+        xe = _mm512_and_si512(xe, _mm512_sub_epi64(xe, one));
+        xl = _mm512_and_si512(xl, _mm512_sub_epi64(xl, one));
+        add_masked(g1, ke, ce.enter_b);
+        add_masked(g4, ke, ce.enter_a);
+        sex = _mm512_mask_add_pd(sex, ke, sex, ce.px);
+        sey = _mm512_mask_add_pd(sey, ke, sey, ce.py);
+        add_masked(g2, kl, cl.leave_b);
+        add_masked(g3, kl, cl.leave_a);
+        slx = _mm512_mask_add_pd(slx, kl, slx, cl.px);
+        sly = _mm512_mask_add_pd(sly, kl, sly, cl.py);
+        crossings = _mm512_mask_add_epi64(crossings, ke, crossings, one);
+        crossings = _mm512_mask_add_epi64(crossings, kl, crossings, one);
+      }
+    }
+    const G3v gb = chain8(B, mmax, w_b);
+    const G3v ga = chain8(A, nmax, w_a);
     const __m512d a2 = sum6(g1.a, gb.a, g2.a, g3.a, ga.a, g4.a);
     const __m512d cx = sum6(g1.x, gb.x, g2.x, g3.x, ga.x, g4.x);
     const __m512d cy = sum6(g1.y, gb.y, g2.y, g3.y, ga.y, g4.y);
@@ -392,7 +556,7 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     const __mmask8 too_big =
         _mm512_cmp_pd_mask(area, _mm512_mul_pd(box, _mm512_set1_pd(overlap_rules::kBoxSlack)), _CMP_GT_OQ);
     // finish(): the contact line S = p2 - p1, its length and the normal (S rotated by -90 deg).
-    const __m512d sx = _mm512_sub_pd(p2x, p1x), sy = _mm512_sub_pd(p2y, p1y);
+    const __m512d sx = _mm512_sub_pd(slx, sex), sy = _mm512_sub_pd(sly, sey);
     const __m512d s2 = _mm512_add_pd(_mm512_mul_pd(sx, sx), _mm512_mul_pd(sy, sy));
     const __mmask8 long_chord = _mm512_cmp_pd_mask(
         s2, _mm512_mul_pd(_mm512_set1_pd(kContactLengthFloor * kContactLengthFloor), area), _CMP_GE_OQ);
@@ -403,24 +567,26 @@ __attribute__((target("avx512f,avx512cd"))) unsigned batch8(const OverlapQuery* 
     const __m512d len = _mm512_maskz_sqrt_pd(done, s2);
     const __m512d inv = _mm512_maskz_div_pd(done, _mm512_set1_pd(1.0), len);
     // The results of lane l are row l of these 14 vectors in Overlap's field order
-    // (crossings = 2 as a 64-bit integer, covering its padding): two transposes give
+    // (crossings as a 64-bit integer, covering its padding): two transposes give
     // each lane's Overlap as 64 + 48 contiguous bytes.
-    __m512d res[16] = {area,
-                       _mm512_add_pd(ox, _mm512_mul_pd(cx, inv3)),
-                       _mm512_add_pd(oy, _mm512_mul_pd(cy, inv3)),
-                       _mm512_add_pd(ox, p1x),
-                       _mm512_add_pd(oy, p1y),
-                       _mm512_add_pd(ox, p2x),
-                       _mm512_add_pd(oy, p2y),
-                       _mm512_mul_pd(sy, inv),
-                       _mm512_mul_pd(simd::negate(sx), inv),
-                       len,
-                       _mm512_castsi512_pd(_mm512_set1_epi64(2)),
-                       _mm512_mul_pd(area, inv),
-                       sx,
-                       sy,
-                       z,
-                       z};
+    const __m512d cenx = _mm512_add_pd(ox, _mm512_mul_pd(cx, inv3));
+    const __m512d ceny = _mm512_add_pd(oy, _mm512_mul_pd(cy, inv3));
+    const __m512d nx = _mm512_mul_pd(sy, inv), ny = _mm512_mul_pd(simd::negate(sx), inv);
+    __m512d q1x = _mm512_add_pd(ox, p1x), q1y = _mm512_add_pd(oy, p1y);
+    __m512d q2x = _mm512_add_pd(ox, p2x), q2y = _mm512_add_pd(oy, p2y);
+    if (more != 0) {
+      // finish() with more than two crossings: a line of length L through the centroid,
+      // along t = perp(normal) = (-n_y, n_x).
+      const __m512d h = _mm512_mul_pd(_mm512_set1_pd(0.5), len);
+      const __m512d htx = _mm512_mul_pd(h, simd::negate(ny)), hty = _mm512_mul_pd(h, nx);
+      q1x = _mm512_mask_sub_pd(q1x, more, cenx, htx);
+      q1y = _mm512_mask_sub_pd(q1y, more, ceny, hty);
+      q2x = _mm512_mask_add_pd(q2x, more, cenx, htx);
+      q2y = _mm512_mask_add_pd(q2y, more, ceny, hty);
+    }
+    __m512d res[16] = {
+        area, cenx, ceny, q1x, q1y, q2x, q2y, nx, ny, len, _mm512_castsi512_pd(crossings), _mm512_mul_pd(area, inv),
+        sx,   sy,   z,    z};
     simd::transpose8(res);
     simd::transpose8(res + 8);
     for (int l = 0; l < kLanes; ++l) {

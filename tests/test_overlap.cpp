@@ -748,8 +748,8 @@ TEST(Overlap, CrossingStripsClosedForm) {
 }
 
 TEST(Overlap, FourCrossingCasesAgreeWithReference) {
-  // Deep overlaps of polygons of 3..8 vertices (the range of the two-crossing path, which
-  // hands these to the chain assembly): where the boundaries cross four times, the fast
+  // Deep overlaps of polygons of 3..8 vertices (the range of the two-crossing path, whose
+  // many-crossings branch takes these): where the boundaries cross four times, the fast
   // path must give the slow clip's area and centroid and the reference path's centroid,
   // chord and contact line. Both orders of the crossings along b (b's vertex 0 inside a
   // or not) and chains without a vertex occur.
@@ -831,4 +831,173 @@ TEST(Overlap, CrossingRhombiClosedForm) {
     ASSERT_TRUE(intersect_convex_reference(p, q, r));
     expect_matches_reference(o, r);
   }
+}
+
+namespace {
+// A regular polygon of k vertices, circumradius r, turned by phase, centred at c.
+Poly regular(int k, double r, double phase, Vec2 c) {
+  Poly p;
+  for (int i = 0; i < k; ++i) {
+    const double t = phase + 2.0 * std::numbers::pi * i / k;
+    p.push_back(c + Vec2{r * std::cos(t), r * std::sin(t)});
+  }
+  return p;
+}
+}  // namespace
+
+TEST(Overlap, ManyCrossingsClosedForm) {
+  // Regular polygons and their turned copies, whose boundaries cross 6, 8 and 12 times
+  // (docs/geometry.md, "Four and more crossings"). The overlap is the regular 2k-gon
+  // bounded by both polygons' edge lines, apothem a = R cos(pi / k): area
+  // 2k a^2 tan(pi / 2k), centroid the common centre, and the chords of the k chains of b
+  // cancel (S = 0: the floor length through the centroid). Off the axes and away from the
+  // origin, so that no side value is exactly 0; every pair also in the eight lanes.
+  const Vec2 c{3.7, -1.2};
+  struct Case {
+    int k;
+    double turn;
+  };
+  std::vector<std::pair<Poly, Poly>> pairs;
+  for (const Case& cs : {Case{3, std::numbers::pi / 3}, Case{4, std::numbers::pi / 4}, Case{6, std::numbers::pi / 6}}) {
+    const Poly a = regular(cs.k, 1.0, 0.3, c), b = regular(cs.k, 1.0, 0.3 + cs.turn, c);
+    for (const auto& [p, q] : {std::pair{a, b}, std::pair{b, a}}) {
+      SCOPED_TRACE(cs.k);
+      Overlap o;
+      ASSERT_TRUE(intersect_convex(p, q, o));
+      EXPECT_EQ(o.crossings, 2 * cs.k);
+      const double apothem = std::cos(std::numbers::pi / cs.k);
+      const double area = 2 * cs.k * apothem * apothem * std::tan(std::numbers::pi / (2 * cs.k));
+      EXPECT_NEAR(o.area, area, 1e-14 * area);
+      EXPECT_NEAR(o.centroid.x, c.x, 1e-14);
+      EXPECT_NEAR(o.centroid.y, c.y, 1e-14);
+      EXPECT_NEAR(norm(o.chord), 0.0, 1e-14);
+      EXPECT_NEAR(o.length, kContactLengthFloor * std::sqrt(o.area), 1e-14);
+      EXPECT_TRUE(finite(o));
+      Overlap r;
+      ASSERT_TRUE(intersect_convex_reference(p, q, r));
+      expect_matches_reference(o, r);
+      pairs.emplace_back(p, q);
+    }
+  }
+  std::vector<OverlapQuery> q;
+  for (const auto& pq : pairs) q.push_back({pq.first, pq.second});
+  std::vector<Overlap> out(q.size());
+  std::unique_ptr<bool[]> hit(new bool[q.size()]);
+  intersect_convex_batch(q, out.data(), hit.get());
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    Overlap ref;
+    EXPECT_EQ(hit[k], intersect_convex(pairs[k].first, pairs[k].second, ref)) << k;
+    EXPECT_TRUE(same_bits(out[k], ref)) << k;
+  }
+}
+
+TEST(Overlap, BatchSettlesManyCrossingPairsInItsLanes) {
+  // Deep overlaps of polygons of 3..8 vertices with four to twelve crossings: the eight
+  // lanes settle them (those with a long enough chord; a short one is the scalar
+  // kernel's rule) with the bits of intersect_convex, whose many-crossings branch agrees
+  // with the slow clip and the reference path. Passes of such pairs only, and the same
+  // pairs mixed one in eight among two-crossing ones (most passes then have one lane
+  // with more crossings than the others).
+  SplitMix64 rng{8080};
+  std::vector<std::pair<Poly, Poly>> many, two;
+  int by_count[13] = {};
+  while (many.size() < 800 || two.size() < 5600) {
+    const int n = 3 + static_cast<int>(rng.next() % 6), m = 3 + static_cast<int>(rng.next() % 6);
+    const Poly a = random_convex(rng, {rng.range(-10, 10), rng.range(-10, 10)}, n);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.0, 1.6);
+    const Poly b = random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, m);
+    Overlap o;
+    if (!intersect_convex(a, b, o)) continue;
+    if (o.crossings >= 4 && many.size() < 800) {
+      SCOPED_TRACE(many.size());
+      Overlap r;
+      ASSERT_TRUE(intersect_convex_reference(a, b, r));
+      expect_agrees_with_reference(a, b, o, r);
+      ++by_count[std::min(o.crossings, 12)];
+      many.emplace_back(a, b);
+    } else if (o.crossings == 2 && two.size() < 5600) {
+      two.emplace_back(a, b);
+    }
+  }
+  // Four crossings take one more round in the lanes, six two (this seed: 715 and 82 of
+  // them, and 3 with eight crossings).
+  EXPECT_GT(by_count[4], 400);
+  EXPECT_GT(by_count[6], 50);
+  if (detail::overlap_simd_level() < 2) GTEST_SKIP() << "no AVX-512: the batch is the pair-by-pair loop";
+  const auto run = [](const std::vector<const std::pair<Poly, Poly>*>& src) {
+    std::vector<OverlapQuery> q;
+    for (const auto* c : src) q.push_back({c->first, c->second});
+    std::vector<Overlap> out(q.size());
+    std::unique_ptr<bool[]> hit(new bool[q.size()]);
+    const std::size_t settled = intersect_convex_batch(q, out.data(), hit.get());
+    std::size_t long_chords = 0;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      Overlap ref;
+      EXPECT_EQ(hit[k], intersect_convex(src[k]->first, src[k]->second, ref)) << k;
+      EXPECT_TRUE(same_bits(out[k], ref)) << k;
+      long_chords += ref.crossings != 2 && norm(ref.chord) >= kContactLengthFloor * std::sqrt(ref.area);
+    }
+    return std::pair{settled, long_chords};
+  };
+  std::vector<const std::pair<Poly, Poly>*> alone, mixed;
+  for (const auto& c : many) alone.push_back(&c);
+  for (std::size_t k = 0; k < many.size(); ++k) {
+    mixed.push_back(&many[k]);
+    for (std::size_t j = 7 * k; j < 7 * k + 7; ++j) mixed.push_back(&two[j]);
+  }
+  const auto [settled_alone, long_alone] = run(alone);
+  // Every pair with a long chord is settled in the lanes, and nothing else.
+  EXPECT_EQ(settled_alone, long_alone);
+  EXPECT_GT(long_alone, many.size() * 3 / 4);
+  const auto [settled_mixed, long_mixed] = run(mixed);
+  EXPECT_EQ(long_mixed, long_alone);
+  EXPECT_GE(settled_mixed, long_mixed + two.size() * 95 / 100);
+}
+
+TEST(Overlap, ManyCrossingsAtRoundOffTies) {
+  // A band whose two long edges cut the corners (1, 1) and (-1, -1) of a square at a
+  // distance delta from them (four crossings, two pairs of them a few ulps apart for the
+  // smallest delta; for delta = 0 the square is inside the band up to round-off), turned
+  // and moved so that the side values round differently in the two matrices: where they
+  // disagree about the topology, the many-crossings branch (and the lanes) must hand the
+  // pair to the general path, which must agree with the reference path; the lanes must
+  // give the scalar kernel's bits in every case.
+  const Poly sq = rect(-1, -1, 1, 1);
+  const Vec2 u = Vec2{1, -1} / std::sqrt(2.0), v = Vec2{1, 1} / std::sqrt(2.0);
+  SplitMix64 rng{99};
+  std::vector<std::pair<Poly, Poly>> cases;
+  for (double delta : {0.0, 1e-17, 1e-16, 3e-16, 1e-15, 1e-14, 1e-12, 1e-9}) {
+    for (int rep = 0; rep < 40; ++rep) {
+      const double h1 = std::sqrt(2.0) * (1 - delta * rng.range(0.5, 1.5));
+      const double h2 = std::sqrt(2.0) * (1 - delta * rng.range(0.5, 1.5));
+      const Poly band = {-3.0 * u - h2 * v, 3.0 * u - h2 * v, 3.0 * u + h1 * v, -3.0 * u + h1 * v};
+      const double rot = rng.range(-3, 3);
+      const Vec2 tr{rng.range(-20, 20), rng.range(-20, 20)};
+      cases.emplace_back(transform(sq, rot, tr), transform(band, rot, tr));
+      cases.emplace_back(transform(band, rot, tr), transform(sq, rot, tr));
+    }
+  }
+  std::vector<OverlapQuery> q;
+  for (const auto& c : cases) q.push_back({c.first, c.second});
+  std::vector<Overlap> out(q.size());
+  std::unique_ptr<bool[]> hit(new bool[q.size()]);
+  intersect_convex_batch(q, out.data(), hit.get());
+  int four = 0;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    SCOPED_TRACE(k);
+    Overlap f, r;
+    ASSERT_TRUE(intersect_convex_reference(cases[k].first, cases[k].second, r));
+    // (Before 2026-12-13 the general path lost 6 of these: a square within ulps of
+    // containment in the band came out as no overlap, see chains_core.)
+    ASSERT_TRUE(intersect_convex(cases[k].first, cases[k].second, f));
+    EXPECT_NEAR(f.area, r.area, 1e-12);
+    EXPECT_NEAR(f.centroid.x, r.centroid.x, 1e-11);
+    EXPECT_NEAR(f.centroid.y, r.centroid.y, 1e-11);
+    EXPECT_NEAR(f.depth, r.depth, 1e-11);
+    EXPECT_TRUE(finite(f));
+    EXPECT_EQ(hit[k], true);
+    EXPECT_TRUE(same_bits(out[k], f));
+    four += f.crossings == 4;
+  }
+  EXPECT_GT(four, static_cast<int>(cases.size()) / 2);
 }
