@@ -315,19 +315,23 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
   const __m512i l = next_index(c.k, m), j = next_index(c.i, n);
   const Sel sk = sel_of(c.k), sl = sel_of(l), si = sel_of(c.i), sj = sel_of(j);
   const __m512d bx = select8(B.x, sk), by = select8(B.y, sk), blx = select8(B.x, sl), bly = select8(B.y, sl);
-  const __m512d ax = select8(A.x, si), ay = select8(A.y, si), aex = select8(A.ex, si), aey = select8(A.ey, si);
+  const __m512d ax = select8(A.x, si), ay = select8(A.y, si), ajx = select8(A.x, sj), ajy = select8(A.y, sj);
+  // The edge vectors as load8 formed them (e_k = v_l - v_k of the same values): two
+  // subtractions instead of two more blend trees.
+  const __m512d bex = _mm512_sub_pd(blx, bx), bey = _mm512_sub_pd(bly, by);
+  const __m512d aex = _mm512_sub_pd(ajx, ax), aey = _mm512_sub_pd(ajy, ay);
   // db[k][i] and db[l][i] formed again as side_matrix8 forms them (the same bits): cheaper
   // than storing the whole matrix to gather two entries from it.
   const __m512d d = _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, bx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, by)));
   const __m512d dn =
       _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, blx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, bly)));
   const __m512d t = _mm512_maskz_div_pd(live, d, _mm512_sub_pd(d, dn));
-  c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, select8(B.ex, sk)));
-  c.py = _mm512_add_pd(by, _mm512_mul_pd(t, select8(B.ey, sk)));
+  c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, bex));
+  c.py = _mm512_add_pd(by, _mm512_mul_pd(t, bey));
   c.enter_b = piece8(c.px, c.py, blx, bly);
   c.enter_a = piece8(ax, ay, c.px, c.py);
   c.leave_b = piece8(bx, by, c.px, c.py);
-  c.leave_a = piece8(c.px, c.py, select8(A.x, sj), select8(A.y, sj));
+  c.leave_a = piece8(c.px, c.py, ajx, ajy);
   return c;
 }
 
@@ -424,9 +428,12 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // Bits of the entries that exist (k < m, i < n).
   const __m512i one = _mm512_set1_epi64(1);
   const __m512i valid = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
-  __m512i exists = _mm512_setzero_si512();
-  for (int k = 0; k < kVerts; ++k)
-    exists = _mm512_mask_or_epi64(exists, B.has[k], exists, _mm512_slli_epi64(valid, static_cast<unsigned>(8 * k)));
+  // (valid in every byte, rows k < m: the bytes of a lane are the rows of the matrices.)
+  __m512i valid_b = _mm512_or_si512(valid, _mm512_slli_epi64(valid, 8));
+  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 16));
+  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 32));
+  const __m512i rows = _mm512_sub_epi64(_mm512_sllv_epi64(one, _mm512_slli_epi64(m, 3)), one);  // bytes k < m
+  const __m512i exists = _mm512_and_si512(valid_b, rows);
   NB = _mm512_and_si512(NB, exists);
   NA = _mm512_and_si512(NA, exists);
   const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate), nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
@@ -441,13 +448,9 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // all rows k at once as the bytes of a lane: row k of NB against row k + 1 (row 0 for
   // the last, k = m - 1), and row k of NA against itself turned by one vertex of a.
   const __m512i ones_b = _mm512_set1_epi64(0x0101010101010101), low7_b = _mm512_set1_epi64(0x7f7f7f7f7f7f7f7f);
-  const __m512i rows = _mm512_sub_epi64(_mm512_sllv_epi64(one, _mm512_slli_epi64(m, 3)), one);  // bytes k < m
   const __m512i nb_next = _mm512_or_si512(
       _mm512_srli_epi64(NB, 8),
       _mm512_sllv_epi64(_mm512_and_si512(NB, _mm512_set1_epi64(0xff)), _mm512_slli_epi64(_mm512_sub_epi64(m, one), 3)));
-  __m512i valid_b = _mm512_or_si512(valid, _mm512_slli_epi64(valid, 8));
-  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 16));
-  valid_b = _mm512_or_si512(valid_b, _mm512_slli_epi64(valid_b, 32));
   const __m512i na_turned = _mm512_or_si512(_mm512_and_si512(_mm512_srli_epi64(NA, 1), low7_b),
                                             _mm512_sllv_epi64(_mm512_and_si512(NA, ones_b), _mm512_sub_epi64(n, one)));
   const __m512i cb = _mm512_xor_si512(NB, nb_next);                               // lines i crossed by b's edge k
