@@ -644,10 +644,11 @@ namespace {
 // b_{k+1} are on different sides of line i and a_i, a_{i+1} on different sides of line k:
 // one bit (8k + i) of a 64-bit crossing matrix. With exactly two bits, the overlap
 // boundary is P1 (b enters a), b's vertices k1+1..k2, P2 (b leaves a), a's vertices
-// i2+1..i1. Its Green sums come from prefix sums of the per-edge shoelace terms of each
-// polygon, so a chain costs O(1) whatever its length (a chain of b with no vertex,
-// k1 == k2, gives the prefix difference -c_k, which is exactly what the collinear points
-// P1, P2 on edge k need). Anything else (0 or >= 4 crossings, containment, an exact zero,
+// i2+1..i1. Its Green sums are the four pieces at the crossings plus each polygon's edge
+// terms weighted +1 / 0 by bit masks (a chain of b with no vertex, k1 == k2, gets -c_k,
+// which is exactly what the collinear points P1, P2 on edge k need), so a chain costs
+// the same whatever its length. Three or more bits take many_crossings (three always
+// fail its checks). Anything else (no crossing or one, containment, an exact zero,
 // inconsistent signs at a round-off tie, more than 8 vertices) goes to intersect_chains.
 // ---------------------------------------------------------------------------------------
 

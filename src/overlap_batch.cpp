@@ -617,6 +617,14 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
 #endif
 
 namespace detail {
+bool overlap_batch_lanes() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  return g_cpu_batch && overlap_simd_level() >= 2;
+#else
+  return false;
+#endif
+}
+
 void set_overlap_batch_vbmi2(bool allowed) {
 #if defined(__x86_64__) && defined(__GNUC__)
   g_use_vbmi2 = allowed && g_cpu_vbmi2;
@@ -629,7 +637,7 @@ void set_overlap_batch_vbmi2(bool allowed) {
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit) {
   std::size_t k = 0, settled = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (g_cpu_batch && detail::overlap_simd_level() >= 2) {
+  if (detail::overlap_batch_lanes()) {
     // Eight-lane passes over the pairs with 3..8 vertices each; others, and the tail
     // that does not fill eight lanes, go to intersect_convex.
     OverlapQuery lanes[kLanes];

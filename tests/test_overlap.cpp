@@ -541,6 +541,18 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
   }
   cases.emplace_back(rect(-0.0, -0.0, 1, 1), rect(0.5, -0.0, 1.5, 1));
   cases.emplace_back(rect(-0.0, 0.0, 1, 1), rect(-0.5, -0.0, 0.5, 0.5));
+  // Outside the contract (concave, clockwise), with finite coordinates: whatever the
+  // result, the lanes must reach it by the scalar kernel's rules. These reach the
+  // many-crossings checks with a crossing structure no convex pair has, and fail them.
+  const Poly chevron = {{0, 0}, {2, 0}, {1, 0.5}, {2, 1}, {0, 1}};
+  const Poly star = {{0, -2}, {0.3, -0.3}, {2, 0}, {0.3, 0.3}, {0, 2}, {-0.3, 0.3}, {-2, 0}, {-0.3, -0.3}};
+  for (double dx : {-0.7, 0.1, 0.6, 1.3}) {
+    for (const Poly& p : {chevron, star, Poly(sq.rbegin(), sq.rend())}) {
+      const Poly q = transform(rect(0, 0, 1.2, 1.7), 0.3, {dx, -0.4});
+      cases.emplace_back(p, q);
+      cases.emplace_back(q, p);
+    }
+  }
   std::vector<Overlap> ref(cases.size());
   std::vector<char> hit(cases.size());
   std::vector<std::size_t> chunks;
@@ -586,8 +598,8 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
         }
       }
       // The vector lanes, not the scalar hand-over, must settle most pairs (36 passes over
-      // the cases, about half of them two-crossing or apart); none below AVX-512.
-      if (level == 2)
+      // the cases, about half of them two-crossing or apart); none without the lanes.
+      if (detail::overlap_batch_lanes())
         EXPECT_GT(settled, 2 * chunks.size() * cases.size() / 2) << "lanes settled " << settled;
       else
         EXPECT_EQ(settled, 0u);
@@ -653,7 +665,7 @@ TEST(Overlap, BatchSettlesSeparatedPairsInItsLanes) {
       inside.emplace_back(s, a);
     }
   }
-  if (detail::overlap_simd_level() < 2) GTEST_SKIP() << "no AVX-512: the batch is the pair-by-pair loop";
+  if (!detail::overlap_batch_lanes()) GTEST_SKIP() << "no AVX-512 lanes: the batch is the pair-by-pair loop";
   // Face-separated pairs interleaved with containment, then the random directions.
   std::vector<const std::pair<Poly, Poly>*> src;
   for (std::size_t k = 0; k < face.size(); ++k) {
@@ -892,7 +904,7 @@ TEST(Overlap, ManyCrossingsClosedForm) {
 }
 
 TEST(Overlap, BatchSettlesManyCrossingPairsInItsLanes) {
-  // Deep overlaps of polygons of 3..8 vertices with four to twelve crossings: the eight
+  // Deep overlaps of polygons of 3..8 vertices with four to eight crossings: the eight
   // lanes settle them (those with a long enough chord; a short one is the scalar
   // kernel's rule) with the bits of intersect_convex, whose many-crossings branch agrees
   // with the slow clip and the reference path. Passes of such pairs only, and the same
@@ -923,7 +935,7 @@ TEST(Overlap, BatchSettlesManyCrossingPairsInItsLanes) {
   // them, and 3 with eight crossings).
   EXPECT_GT(by_count[4], 400);
   EXPECT_GT(by_count[6], 50);
-  if (detail::overlap_simd_level() < 2) GTEST_SKIP() << "no AVX-512: the batch is the pair-by-pair loop";
+  if (!detail::overlap_batch_lanes()) GTEST_SKIP() << "no AVX-512 lanes: the batch is the pair-by-pair loop";
   const auto run = [](const std::vector<const std::pair<Poly, Poly>*>& src) {
     std::vector<OverlapQuery> q;
     for (const auto* c : src) q.push_back({c->first, c->second});

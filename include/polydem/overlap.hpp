@@ -69,10 +69,10 @@ struct OverlapQuery {
 /// evaluates eight pairs per pass, one pair per vector lane, so that the long dependency
 /// chains of one pair (crossing search, divisions, Green sums) run side by side with
 /// seven others instead of one after another; pairs that need the general rules
-/// (containment, four or more crossings, a vertex exactly on an edge line, a short
-/// chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
-/// Returns how many pairs the vector lanes settled (0 without AVX-512): a figure for
-/// tests and benchmarks, not part of the result.
+/// (containment, a round-off tie in the crossings, a vertex exactly on an edge line, a
+/// short chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
+/// Returns how many pairs the vector lanes settled (0 without the lanes: see
+/// detail::overlap_batch_lanes): a figure for tests and benchmarks, not part of the result.
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit);
 
 /// Reference implementation: the robust path intersect_convex falls back to (clipped-edge
@@ -87,6 +87,9 @@ namespace detail {
 void set_overlap_simd_limit(int level);
 /// SIMD level in use (after the cap).
 int overlap_simd_level();
+/// Whether intersect_convex_batch has its vector lanes on this CPU (AVX-512 F, CD and BW)
+/// at the current SIMD cap; without them it is the pair-by-pair loop.
+bool overlap_batch_lanes();
 /// Testing hook: with false, intersect_convex_batch forms its side matrices with plain
 /// AVX-512F instructions even where VBMI2's double shift is there (same bits; tested).
 /// Not thread-safe: call only while no kernel runs.
