@@ -247,7 +247,8 @@ POLYDEM_BATCH_TARGET __m512i state_errors(__m512i s, __m512i out, __m512i in, __
   return _mm512_or_si512(_mm512_or_si512(t1, t2), t3);
 }
 
-POLYDEM_BATCH_TARGET Many many_topology(__m512i xm, __m512i NB, __m512i NA, __m512i n, __m512i m) {
+// col_na: column_bits8 of NA (bit i: a's vertex i is outside some edge line of b).
+POLYDEM_BATCH_TARGET Many many_topology(__m512i xm, __m512i NB, __m512i NA, __m512i col_na, __m512i n, __m512i m) {
   const __m512i one = _mm512_set1_epi64(1), ones8 = _mm512_set1_epi8(1);
   Many r;
   r.xe = _mm512_and_si512(xm, NB);
@@ -263,8 +264,7 @@ POLYDEM_BATCH_TARGET Many many_topology(__m512i xm, __m512i NB, __m512i NA, __m5
   const __m512i alln = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
   const __m512i sb = _mm512_andnot_si512(byte_bits(_mm512_test_epi8_mask(NB, NB)), allm);
   const __m512i ea = column_bits8(r.xe, dup), la = column_bits8(r.xl, dup);
-  __m512i unused = _mm512_setzero_si512();
-  const __m512i sa = _mm512_andnot_si512(column_bits8(NA, unused), alln);
+  const __m512i sa = _mm512_andnot_si512(col_na, alln);
   // b enters a at E (out -> in along b), a enters b at L.
   const __m512i err = _mm512_or_si512(_mm512_or_si512(dup, state_errors(sb, lb, eb, m)), state_errors(sa, ea, la, n));
   bad |= _mm512_test_epi64_mask(err, err);
@@ -477,11 +477,15 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   const __mmask8 not_ok =
       static_cast<__mmask8>(~many & _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512()));
   // More: many_crossings' checks; its first E and L crossings take the places of P1, P2.
+  // Bit i: a's vertex i is outside some edge line of b (`separate` below and the many-
+  // crossings states).
+  __m512i unused_dup = _mm512_setzero_si512();
+  const __m512i col_na = column_bits8(NA, unused_dup);
   Many mc{};
   mc.bad = many;
   const bool any_many = (many & ~apart & ~zero) != 0;
   if (any_many) {
-    mc = many_topology(xm, NB, NA, n, m);
+    mc = many_topology(xm, NB, NA, col_na, n, m);
     mc.bad &= many;
     qe = _mm512_mask_blend_epi64(many, qe, lowest_bit(mc.xe));
     ql = _mm512_mask_blend_epi64(many, ql, lowest_bit(mc.xl));
@@ -494,9 +498,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // before writing anything: the lane's result is Overlap{} without overlap, as for boxes
   // apart. Lanes where b might be inside a, or a inside b (or, at a round-off tie, some
   // vertices of a inside b and some not: chains_core asks the robust path), stay general.
-  __m512i unused_dup = _mm512_setzero_si512();
-  const __mmask8 a_outside =
-      _mm512_cmpeq_epi64_mask(column_bits8(NA, unused_dup), _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one));
+  const __mmask8 a_outside = _mm512_cmpeq_epi64_mask(col_na, _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one));
   const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & a_outside);
   __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | below_two | not_ok | mc.bad));
   __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
