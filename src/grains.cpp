@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "polydem/polygon.hpp"
+#include "polydem/sincos.hpp"
 
 namespace polydem {
 
@@ -31,9 +32,13 @@ std::uint32_t Grains::add(std::span<const Vec2> poly, double density, std::uint1
 }
 
 void Grains::update_world(std::size_t i) {
+  double s, c;
+  sincos(ang[i][0], s, c);
+  update_world(i, c, s);
+}
+
+void Grains::update_world(std::size_t i, double c, double s) {
   const Vec2 x = lin[i][0];
-  const double c = std::cos(ang[i][0]);
-  const double s = std::sin(ang[i][0]);
   for (std::uint32_t k = vert_offset[i]; k < vert_offset[i + 1]; ++k)
     world_vertices[k] = x + rotate(body_vertices[k], c, s);
 }

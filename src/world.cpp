@@ -2,6 +2,7 @@
 
 #include "polydem/damping.hpp"
 #include "polydem/fetch_ahead.hpp"
+#include "polydem/sincos.hpp"
 
 #include <algorithm>
 #include <array>
@@ -22,6 +23,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 constexpr std::size_t kBlock = 256;
 // Pairs whose overlaps are computed together (intersect_convex_batch) before their forces.
 constexpr std::size_t kOverlapChunk = 32;
+// Grains whose rotations the predictor forms together (sincos_block).
+constexpr std::ptrdiff_t kRotationBlock = 64;
 
 // Prefetches the second grains of pairs [from, to) for the contacts stage: their
 // vertices, position and rates (velocity, spin) lie a row of the sample away from the
@@ -155,19 +158,30 @@ void World::predict() {
   start_angle_.resize(grains.size());
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
-  // One pass per grain: start state for the work books, Taylor predictor, the predicted
-  // rates for the contacts stage, world vertices, cleared force (all independent per grain).
-  for_index(n, parallel(), [this](std::ptrdiff_t i) {
-    start_position_[i] = grains.lin[i][0];
-    start_angle_[i] = grains.ang[i][0];
-    // Fixed and prescribed grains carry zero higher derivatives, so the Taylor
-    // predictor moves them exactly along their prescribed motion.
-    gear::predict(grains.lin[i]);
-    gear::predict(grains.ang[i]);
-    store_rates(static_cast<std::size_t>(i));
-    grains.update_world(static_cast<std::size_t>(i));
-    grains.force[i] = Vec2{};
-    grains.torque[i] = 0.0;
+  // One pass over blocks of grains: start state for the work books, Taylor predictor, the
+  // predicted rates for the contacts stage, world vertices, cleared force (all independent
+  // per grain). The rotations' sines and cosines of a block are formed together, in
+  // vector lanes (sincos_block: the same bits as one grain at a time).
+  const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
+  for_index(nb, parallel(), [this, n](std::ptrdiff_t b) {
+    const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
+    double phi[kRotationBlock] = {}, sn[kRotationBlock], cs[kRotationBlock];  // (= {}: GCC cannot see phi filled)
+    for (std::ptrdiff_t i = i0; i < i1; ++i) {
+      start_position_[i] = grains.lin[i][0];
+      start_angle_[i] = grains.ang[i][0];
+      // Fixed and prescribed grains carry zero higher derivatives, so the Taylor
+      // predictor moves them exactly along their prescribed motion.
+      gear::predict(grains.lin[i]);
+      gear::predict(grains.ang[i]);
+      store_rates(static_cast<std::size_t>(i));
+      phi[i - i0] = grains.ang[i][0];
+    }
+    sincos_block(phi, sn, cs, static_cast<std::size_t>(i1 - i0));
+    for (std::ptrdiff_t i = i0; i < i1; ++i) {
+      grains.update_world(static_cast<std::size_t>(i), cs[i - i0], sn[i - i0]);
+      grains.force[i] = Vec2{};
+      grains.torque[i] = 0.0;
+    }
   });
 }
 

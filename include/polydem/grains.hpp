@@ -56,8 +56,12 @@ struct Grains {
   /// mass is the polygon centroid; returns the new grain's index.
   std::uint32_t add(std::span<const Vec2> world_polygon, double density, std::uint16_t material_id,
                     Motion m, Vec2 velocity, double spin, double dt);
-  /// Recomputes world_vertices of grain i from its position and orientation.
+  /// Recomputes world_vertices of grain i from its position and orientation (the
+  /// rotation by polydem::sincos, sincos.hpp).
   void update_world(std::size_t i);
+  /// The same with c = cos and s = sin of the grain's angle already at hand (sincos or
+  /// sincos_block of angle(i)): the same bits as update_world(i).
+  void update_world(std::size_t i, double c, double s);
   void update_world_all(bool parallel = false);
   /// Room for `grains` more grains with `vertices` more vertices in all, so that adding
   /// them leaves no spare capacity (and no copies on the way).
