@@ -3,12 +3,17 @@
 #include "polydem/damping.hpp"
 #include "polydem/fetch_ahead.hpp"
 #include "polydem/sincos.hpp"
+#include "polydem/tail_stealing.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+
+#ifdef POLYDEM_HAVE_OPENMP
+#include <omp.h>
+#endif
 
 namespace polydem {
 
@@ -47,16 +52,52 @@ __attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, 
   }
 }
 
+// f(b) for the blocks b < n of a stage whose blocks write only their own results: on the
+// threads with tail stealing (tail_stealing.hpp: each thread its static range, then the
+// others' leftovers), so that a slower core does not hold up the faster one.
 // `#pragma omp parallel for if (false)` still enters the OpenMP runtime (a team of one);
 // below WorldSettings::parallel_min_grains the loop runs as a plain loop instead.
 template <class F>
-inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
+inline void for_blocks(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f) {
+#ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
-  } else {
-    for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
+#pragma omp parallel
+    {
+#pragma omp single
+      ts.assign(1, omp_get_num_threads(), [n](std::size_t) {
+        return std::pair<std::uint64_t, std::uint64_t>{0, static_cast<std::uint64_t>(n)};
+      });
+      const int t = omp_get_thread_num();
+      detail::tail_stealing_test_delay(t);
+      detail::tail_stealing_count(ts.run(0, t, [&f](std::size_t b) { f(static_cast<std::ptrdiff_t>(b)); }));
+    }
+    return;
   }
+#endif
+  (void)ts;
+  (void)parallel;
+  for (std::ptrdiff_t b = 0; b < n; ++b) f(b);
+}
+
+// f(i) for i < n, each index writing only its own results (the per-grain passes): on the
+// threads in 32 chunks per thread with tail stealing, so that each thread's static half is
+// the one schedule(static) gave it (the caches keep their grains from stage to stage) and
+// a slower core hands over chunks of its tail.
+template <class F>
+inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
+#ifdef POLYDEM_HAVE_OPENMP
+  if (parallel) {
+    const std::ptrdiff_t chunks = 32 * static_cast<std::ptrdiff_t>(omp_get_max_threads());
+    const std::ptrdiff_t len = std::max<std::ptrdiff_t>(1, (n + chunks - 1) / chunks);
+    TailStealing ts;
+    for_blocks((n + len - 1) / len, true, ts, [&f, n, len](std::ptrdiff_t c) {
+      const std::ptrdiff_t end = std::min(n, (c + 1) * len);
+      for (std::ptrdiff_t i = c * len; i < end; ++i) f(i);
+    });
+    return;
+  }
+#endif
+  for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
 }
 
 // Sums over the grains in fixed blocks of kSumBlock grains: each block in index order,
@@ -241,7 +282,7 @@ void World::contacts_stage() {
   // through the interface cost the step ~2-3 %); another law goes through the interface.
   // The same operations either way.
   const auto sweep = [&](const auto& law) {
-    for_index(static_cast<std::ptrdiff_t>(nb), parallel(), [&](std::ptrdiff_t b) {
+    for_blocks(static_cast<std::ptrdiff_t>(nb), parallel(), stealing_, [&](std::ptrdiff_t b) {
       BlockSums s;
       const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
       // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical

@@ -15,6 +15,7 @@
 #include "polydem/fetch_ahead.hpp"
 #include "polydem/polygon.hpp"
 #include "polydem/state_hash.hpp"
+#include "polydem/tail_stealing.hpp"
 #include "polydem/voronoi.hpp"
 #include "polydem/world.hpp"
 #include "test_support.hpp"
@@ -318,6 +319,37 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
   omp_set_num_threads(omp_get_num_procs());
 #endif
   for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
+}
+
+TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
+#ifndef POLYDEM_HAVE_OPENMP
+  GTEST_SKIP() << "built without OpenMP";
+#else
+  // Tail stealing (tail_stealing.hpp): one thread of two is held back at the start of each
+  // stealing loop (the contacts stage, every damping colour), so the other takes over its
+  // blocks. Whoever runs a block, the state, the viscous forces and the books must be the
+  // one-thread ones, bit for bit.
+  const auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    World w = dense_world();
+    w.run(30);
+    return std::array<std::uint64_t, 3>{state_hash(w), viscous_hash(w),
+                                        std::bit_cast<std::uint64_t>(w.energies.dissipated_damping)};
+  };
+  const auto one = run(1);
+  for (int slow : {0, 1}) {
+    SCOPED_TRACE("slow thread " + std::to_string(slow));
+    detail::tail_stealing_stolen(true);
+    detail::set_tail_stealing_delay(slow, 200);
+    const auto two = run(2);
+    detail::set_tail_stealing_delay(-1, 0);
+    // 30 steps, each with the contacts stage and ~8 colours: the fast thread takes most of
+    // the slow one's blocks in every loop.
+    EXPECT_GT(detail::tail_stealing_stolen(), 300u);
+    for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
+  }
+  omp_set_num_threads(omp_get_num_procs());
+#endif
 }
 
 TEST(Damping, EightLaneSweepGivesTheBitsOfTheScalarSweep) {

@@ -30,6 +30,7 @@
 #include "polydem/grains.hpp"
 #include "polydem/material.hpp"
 #include "polydem/pair_list.hpp"
+#include "polydem/tail_stealing.hpp"
 
 namespace polydem {
 
@@ -72,6 +73,8 @@ class ContactSchedule {
   };
   std::vector<GrainState> grain_state;
   std::vector<double> block_sum;
+  /// The colours' blocks on the threads (tail_stealing.hpp).
+  TailStealing stealing;
 
   std::size_t change_detector_bytes() const { return motion_.capacity(); }
 

@@ -18,6 +18,7 @@
 #include "polydem/overlap.hpp"
 #include "polydem/pair_list.hpp"
 #include "polydem/simulation_error.hpp"
+#include "polydem/tail_stealing.hpp"
 
 namespace polydem {
 
@@ -140,6 +141,8 @@ class World {
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
+  // The contacts stage's blocks on the threads (tail_stealing.hpp).
+  TailStealing stealing_;
   // Orders derived from the pair list (damping colours, per-grain gather lists).
   ContactSchedule schedule_;
   // Work books: the state at the step's start.
