@@ -7,7 +7,6 @@ namespace {
 // The loop over a block, compiled once for the x86-64 baseline (two lanes) and once for
 // AVX-512 (eight): the same IEEE operations per lane either way, so the same bits.
 __attribute__((always_inline)) inline void block(const double* x, double* s, double* c, std::size_t n) {
-#pragma GCC ivdep
   for (std::size_t k = 0; k < n; ++k) sincos_detail::kernel(x[k], s[k], c[k]);
   for (std::size_t k = 0; k < n; ++k)
     if (!(std::fabs(x[k]) <= kSinCosMaxAngle)) sincos(x[k], s[k], c[k]);

@@ -97,6 +97,7 @@ inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
     return;
   }
 #endif
+  (void)parallel;
   for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
 }
 
