@@ -6,6 +6,7 @@
 #include "polydem/tail_stealing.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -80,24 +81,39 @@ inline void for_blocks(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f)
 }
 
 // f(i) for i < n, each index writing only its own results (the per-grain passes): on the
-// threads in 32 chunks per thread with tail stealing, so that each thread's static half is
-// the one schedule(static) gave it (the caches keep their grains from stage to stage) and
-// a slower core hands over chunks of its tail.
+// threads with tail stealing, each thread's static range (the one schedule(static) gives
+// it, so the caches keep their grains from stage to stage) cut into 32 chunks, so that a
+// slower core hands over chunks of its tail.
 template <class F>
-inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
+inline void for_index(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f) {
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
-    const std::ptrdiff_t chunks = 32 * static_cast<std::ptrdiff_t>(omp_get_max_threads());
-    const std::ptrdiff_t len = std::max<std::ptrdiff_t>(1, (n + chunks - 1) / chunks);
-    TailStealing ts;
-    for_blocks((n + len - 1) / len, true, ts, [&f, n, len](std::ptrdiff_t c) {
-      const std::ptrdiff_t end = std::min(n, (c + 1) * len);
-      for (std::ptrdiff_t i = c * len; i < end; ++i) f(i);
-    });
+    constexpr std::ptrdiff_t kChunks = 32;
+#pragma omp parallel
+    {
+      const std::ptrdiff_t team = omp_get_num_threads();
+      const int t = omp_get_thread_num();
+#pragma omp single
+      ts.assign(1, static_cast<int>(team), [team](std::size_t) {
+        return std::pair<std::uint64_t, std::uint64_t>{0, static_cast<std::uint64_t>(kChunks * team)};
+      });
+      detail::tail_stealing_test_delay(t);
+      detail::tail_stealing_count(ts.run(0, t, [&f, n, team](std::size_t b) {
+        // Chunk b: piece b % kChunks of thread b / kChunks's static range (libgomp's split:
+        // the first n % team threads one index more).
+        const std::ptrdiff_t owner = static_cast<std::ptrdiff_t>(b) / kChunks;
+        const std::ptrdiff_t piece = static_cast<std::ptrdiff_t>(b) % kChunks;
+        const std::ptrdiff_t q = n / team, r = n % team;
+        const std::ptrdiff_t lo = owner * q + std::min(owner, r), len = q + (owner < r ? 1 : 0);
+        const std::ptrdiff_t end = lo + len * (piece + 1) / kChunks;
+        for (std::ptrdiff_t i = lo + len * piece / kChunks; i < end; ++i) f(i);
+      }));
+    }
     return;
   }
 #endif
   (void)parallel;
+  (void)ts;
   for (std::ptrdiff_t i = 0; i < n; ++i) f(i);
 }
 
@@ -109,10 +125,10 @@ inline void for_index(std::ptrdiff_t n, bool parallel, F&& f) {
 // made the two-thread predictor no faster than one thread at 40,000 grains).
 constexpr std::size_t kSumBlock = 1024;
 template <std::size_t K, class F>
-std::array<double, K> blocked_sums(std::size_t n, bool parallel, F&& add) {
+std::array<double, K> blocked_sums(std::size_t n, bool parallel, TailStealing& ts, F&& add) {
   const std::size_t nb = (n + kSumBlock - 1) / kSumBlock;
   std::vector<std::array<double, K>> part(nb);
-  for_index(static_cast<std::ptrdiff_t>(nb), parallel, [&](std::ptrdiff_t b) {
+  for_index(static_cast<std::ptrdiff_t>(nb), parallel, ts, [&](std::ptrdiff_t b) {
     std::array<double, K> acc{};
     const std::size_t end = std::min(n, (static_cast<std::size_t>(b) + 1) * kSumBlock);
     for (std::size_t i = static_cast<std::size_t>(b) * kSumBlock; i < end; ++i) add(i, acc);
@@ -205,7 +221,7 @@ void World::predict() {
   // per grain). The rotations' sines and cosines of a block are formed together, in
   // vector lanes (sincos_block: the same bits as one grain at a time).
   const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
-  for_index(nb, parallel(), [this, n](std::ptrdiff_t b) {
+  for_index(nb, parallel(), stealing_, [this, n](std::ptrdiff_t b) {
     const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
     double phi[kRotationBlock] = {}, sn[kRotationBlock], cs[kRotationBlock];  // (= {}: GCC cannot see phi filled)
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
@@ -387,7 +403,7 @@ void World::accumulate_stage() {
   }
   schedule_.update(pairs, grains);
   const ContactSchedule& sc = schedule_;
-  for_index(static_cast<std::ptrdiff_t>(grains.size()), true, [&](std::ptrdiff_t gi) {
+  for_index(static_cast<std::ptrdiff_t>(grains.size()), true, stealing_, [&](std::ptrdiff_t gi) {
     const std::size_t i = static_cast<std::size_t>(gi);
     const Vec2 x = grains.position(i);
     Vec2 force = grains.force[i];
@@ -418,7 +434,7 @@ void World::external_stage() {
   std::vector<double>& ext_torque = step_.rot;
   // Per-grain passes (on the threads for large samples: independent per grain, so the
   // same bits whatever the thread count).
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Fixed) {
       ext_force[i] = Vec2{};
       ext_torque[i] = 0.0;
@@ -431,11 +447,11 @@ void World::external_stage() {
   });
   const Vec2 g = settings_.gravity;
   if (g.x != 0.0 || g.y != 0.0)
-    for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, g](std::ptrdiff_t i) {
+    for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, g](std::ptrdiff_t i) {
       if (grains.motion[i] == Motion::Free) grains.force[i] += g * grains.mass[i];
     });
   for (auto& load : loads) load->apply(*this);
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
+  for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
     if (grains.motion[i] == Motion::Free) {
       ext_force[i] += grains.force[i];
       ext_torque[i] += grains.torque[i];
@@ -448,7 +464,7 @@ void World::account_work() {
   // step (x^{n+1} - x^n), exact for forces constant over the step.
   const Vec2* const ext_force = step_.vec.data();
   const double* const ext_torque = step_.rot.data();
-  const auto w = blocked_sums<1>(grains.size(), parallel(), [&](std::size_t i, std::array<double, 1>& acc) {
+  const auto w = blocked_sums<1>(grains.size(), parallel(), stealing_, [&](std::size_t i, std::array<double, 1>& acc) {
     if (grains.motion[i] == Motion::Fixed) return;
     acc[0] += dot(ext_force[i], grains.lin[i][0] - start_position_[i]) +
               ext_torque[i] * (grains.ang[i][0] - start_angle_[i]);
@@ -468,13 +484,16 @@ void World::correct() {
         !std::isfinite(grains.lin[i][1].x) || !std::isfinite(grains.lin[i][1].y))
       bad = std::min(bad, static_cast<std::uint32_t>(i));
   };
-  std::uint32_t bad = std::uint32_t(-1);
-  if (parallel()) {
-#pragma omp parallel for schedule(static) reduction(min : bad)
-    for (std::ptrdiff_t i = 0; i < n; ++i) one(i, bad);
-  } else {
-    for (std::ptrdiff_t i = 0; i < n; ++i) one(i, bad);
-  }
+  // The lowest bad grain, whichever thread finds it: a minimum does not depend on the order.
+  std::atomic<std::uint32_t> lowest{std::uint32_t(-1)};
+  for_index(n, parallel(), stealing_, [&](std::ptrdiff_t i) {
+    std::uint32_t b = std::uint32_t(-1);
+    one(i, b);
+    for (std::uint32_t cur = lowest.load(std::memory_order_relaxed);
+         b < cur && !lowest.compare_exchange_weak(cur, b, std::memory_order_relaxed);) {
+    }
+  });
+  const std::uint32_t bad = lowest.load();
   if (bad != std::uint32_t(-1))
     throw SimulationError("non-finite position or velocity (NaN or infinity)", {bad}, time + settings_.dt,
                           step_count + 1);
@@ -505,12 +524,13 @@ std::vector<ContactRecord> World::contact_snapshot() const {
 
 void World::refresh_energies() {
   const double dt = settings_.dt;
-  const auto k = blocked_sums<2>(grains.size(), parallel(), [this, dt](std::size_t i, std::array<double, 2>& acc) {
-    if (grains.motion[i] != Motion::Free) return;
-    acc[0] += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
-    const double w = grains.spin(i, dt);
-    acc[1] += 0.5 * grains.inertia[i] * w * w;
-  });
+  const auto k =
+      blocked_sums<2>(grains.size(), parallel(), stealing_, [this, dt](std::size_t i, std::array<double, 2>& acc) {
+        if (grains.motion[i] != Motion::Free) return;
+        acc[0] += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
+        const double w = grains.spin(i, dt);
+        acc[1] += 0.5 * grains.inertia[i] * w * w;
+      });
   energies.kinetic_translational = k[0];
   energies.kinetic_rotational = k[1];
 }

@@ -326,8 +326,8 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
   GTEST_SKIP() << "built without OpenMP";
 #else
   // Tail stealing (tail_stealing.hpp): one thread of two is held back at the start of each
-  // stealing loop (the contacts stage, every damping colour), so the other takes over its
-  // blocks. Whoever runs a block, the state, the viscous forces and the books must be the
+  // stealing loop (the contacts stage, every damping colour, the per-grain passes), so the
+  // other takes over its blocks. Whoever runs a block, the state, the viscous forces and the books must be the
   // one-thread ones, bit for bit.
   const auto run = [](int threads) {
     omp_set_num_threads(threads);
@@ -343,8 +343,8 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
     detail::set_tail_stealing_delay(slow, 200);
     const auto two = run(2);
     detail::set_tail_stealing_delay(-1, 0);
-    // 30 steps, each with the contacts stage and ~8 colours: the fast thread takes most of
-    // the slow one's blocks in every loop.
+    // 30 steps of ~20 such loops: the fast thread must have taken blocks (the count includes
+    // the empty chunks of short passes; the bits above are the real check).
     EXPECT_GT(detail::tail_stealing_stolen(), 300u);
     for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
   }

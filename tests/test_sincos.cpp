@@ -70,6 +70,14 @@ TEST(SinCos, AccurateNearMultiplesOfHalfPi) {
       c.add(cx, cosl(static_cast<long double>(x)));
     }
   }
+  // The doubles in range nearest to a multiple of pi/2 (found by an exhaustive search over
+  // k against quad precision): |r| = 2^-60.5 and 2^-54.3.
+  for (double x : {45.553093477052002, 321307.9594422229}) {
+    double sx, cx;
+    sincos(x, sx, cx);
+    s.add(sx, sinl(static_cast<long double>(x)));
+    c.add(cx, cosl(static_cast<long double>(x)));
+  }
   EXPECT_LE(s.ulp, 3.0);
   EXPECT_LE(c.ulp, 3.0);
 }

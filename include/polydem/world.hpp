@@ -141,7 +141,7 @@ class World {
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
-  // The contacts stage's blocks on the threads (tail_stealing.hpp).
+  // The parallel loops' blocks on the threads (tail_stealing.hpp; one loop at a time).
   TailStealing stealing_;
   // Orders derived from the pair list (damping colours, per-grain gather lists).
   ContactSchedule schedule_;
