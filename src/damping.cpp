@@ -250,8 +250,8 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
     {
 #pragma omp for schedule(static)
       for (std::ptrdiff_t i = 0; i < nn; ++i) gather(static_cast<std::size_t>(i));
-        // Each colour's blocks with tail stealing (tail_stealing.hpp): every thread its static
-        // range, then the others' leftovers; the colours stay one after another.
+      // Each colour's blocks with tail stealing (tail_stealing.hpp): every thread its static
+      // range, then the others' leftovers; the colours stay one after another.
 #pragma omp single
       sc.stealing.assign(ncol, omp_get_num_threads(), [&sc](std::size_t c) {
         return std::pair<std::uint64_t, std::uint64_t>{sc.colour_block[c], sc.colour_block[c + 1]};

@@ -10,9 +10,9 @@
 // schedule(guided) lost here: they interleave the blocks of both threads all along. When
 // the host runs one vCPU slower, the fast thread takes over the slow one's tail.
 //
-// Determinism: a block is run exactly once, by one thread, from start to end. Stages that
-// write each block's results into that block's own slots (the contacts stage, the damping
-// sweep's colours) give the same bits whoever runs it.
+// Determinism: a block is run exactly once, by one thread, from start to end. Loops whose
+// blocks write only their own results (the contacts stage, the damping sweep's colours, the
+// per-grain passes) give the same bits whoever runs a block.
 //
 // A range is one 64-bit word, (front << 32) | back; the owner advances the front and the
 // thieves lower the back, both by compare-and-swap on the same word, so the two ends can
@@ -97,8 +97,8 @@ class TailStealing {
 namespace detail {
 /// Testing hook: thread `thread` of a team waits `microseconds` before its share of each
 /// tail-stealing loop of the step (the contacts stage, each damping colour, the per-grain
-/// passes), so that the others take over its blocks. -1 (the default): no delay. Not thread-safe: set it
-/// while no step runs.
+/// passes), so that the others take over its blocks. -1 (the default): no delay. Not
+/// thread-safe: set it while no step runs.
 void set_tail_stealing_delay(int thread, int microseconds);
 /// Blocks taken from another thread's range since the last reset (for tests).
 std::size_t tail_stealing_stolen(bool reset = false);
