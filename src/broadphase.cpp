@@ -161,22 +161,11 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bo
   return keys;
 }
 
-bool Broadphase::needs_rebuild(const Grains& g, bool parallel) const {
-  if (ref_position.size() != g.size()) return true;
-  const double limit = 0.5 * skin;
-  const auto moved_too_far = [&](std::size_t i) {
-    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i] > limit;
-  };
-  if (!parallel) {
-    for (std::size_t i = 0; i < g.size(); ++i)
-      if (moved_too_far(i)) return true;
-    return false;
-  }
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(g.size());
-  int any = 0;
-#pragma omp parallel for schedule(static) reduction(| : any)
-  for (std::ptrdiff_t i = 0; i < n; ++i) any |= moved_too_far(static_cast<std::size_t>(i)) ? 1 : 0;
-  return any != 0;
+bool Broadphase::needs_rebuild(const Grains& g) const {
+  if (!has_list(g)) return true;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (moved_too_far(g, i)) return true;
+  return false;
 }
 
 void Broadphase::rebuild(const Grains& g, PairList& pairs, bool parallel) {

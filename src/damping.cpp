@@ -246,25 +246,24 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
     const std::ptrdiff_t nn = static_cast<std::ptrdiff_t>(n);
+    // Each colour's blocks with tail stealing (tail_stealing.hpp): every thread its static
+    // range, then the others' leftovers; the colours stay one after another.
+    sc.stealing.assign(ncol, omp_get_max_threads(), [&sc](std::size_t c) {
+      return std::pair<std::uint64_t, std::uint64_t>{sc.colour_block[c], sc.colour_block[c + 1]};
+    });
 #pragma omp parallel
     {
 #pragma omp for schedule(static)
       for (std::ptrdiff_t i = 0; i < nn; ++i) gather(static_cast<std::size_t>(i));
-      // Each colour's blocks with tail stealing (tail_stealing.hpp): every thread its static
-      // range, then the others' leftovers; the colours stay one after another.
-#pragma omp single
-      sc.stealing.assign(ncol, omp_get_num_threads(), [&sc](std::size_t c) {
-        return std::pair<std::uint64_t, std::uint64_t>{sc.colour_block[c], sc.colour_block[c + 1]};
-      });
       const int t = omp_get_thread_num();
       for (std::size_t c = 0; c < ncol; ++c) {
-        detail::tail_stealing_test_delay(t);
-        detail::tail_stealing_count(sc.stealing.run(c, t, sweep));
+        sc.stealing.run(c, t, sweep);
 #pragma omp barrier
       }
 #pragma omp single
       for (std::size_t b = sc.colour_block[ncol]; b < sc.colour_block[ncol + 1]; ++b) sweep(b);
-#pragma omp for schedule(static)
+        // The region's end is the barrier after the scatter.
+#pragma omp for schedule(static) nowait
       for (std::ptrdiff_t i = 0; i < nn; ++i) scatter(static_cast<std::size_t>(i));
     }
   } else

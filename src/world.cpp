@@ -55,23 +55,19 @@ __attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, 
 
 // f(b) for the blocks b < n of a stage whose blocks write only their own results: on the
 // threads with tail stealing (tail_stealing.hpp: each thread its static range, then the
-// others' leftovers), so that a slower core does not hold up the faster one.
+// others' leftovers), so that a slower core does not hold up the faster one. The ranges are
+// planned before the region opens, so its only barrier is the one at its end.
 // `#pragma omp parallel for if (false)` still enters the OpenMP runtime (a team of one);
 // below WorldSettings::parallel_min_grains the loop runs as a plain loop instead.
 template <class F>
 inline void for_blocks(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f) {
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
+    ts.assign(1, omp_get_max_threads(), [n](std::size_t) {
+      return std::pair<std::uint64_t, std::uint64_t>{0, static_cast<std::uint64_t>(n)};
+    });
 #pragma omp parallel
-    {
-#pragma omp single
-      ts.assign(1, omp_get_num_threads(), [n](std::size_t) {
-        return std::pair<std::uint64_t, std::uint64_t>{0, static_cast<std::uint64_t>(n)};
-      });
-      const int t = omp_get_thread_num();
-      detail::tail_stealing_test_delay(t);
-      detail::tail_stealing_count(ts.run(0, t, [&f](std::size_t b) { f(static_cast<std::ptrdiff_t>(b)); }));
-    }
+    ts.run(0, omp_get_thread_num(), [&f](std::size_t b) { f(static_cast<std::ptrdiff_t>(b)); });
     return;
   }
 #endif
@@ -80,35 +76,25 @@ inline void for_blocks(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f)
   for (std::ptrdiff_t b = 0; b < n; ++b) f(b);
 }
 
-// f(i) for i < n, each index writing only its own results (the per-grain passes): on the
-// threads with tail stealing, each thread's static range (the one schedule(static) gives
-// it, so the caches keep their grains from stage to stage) cut into 32 chunks, so that a
-// slower core hands over chunks of its tail.
+// f(i) for i < n, each index writing only its own results (the per-grain passes):
+// for_blocks over 32 chunks per thread, thread t's chunks cutting the range schedule(static)
+// gives it (so the caches keep their grains from stage to stage), so that a slower core
+// hands over chunks of its tail.
 template <class F>
 inline void for_index(std::ptrdiff_t n, bool parallel, TailStealing& ts, F&& f) {
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
     constexpr std::ptrdiff_t kChunks = 32;
-#pragma omp parallel
-    {
-      const std::ptrdiff_t team = omp_get_num_threads();
-      const int t = omp_get_thread_num();
-#pragma omp single
-      ts.assign(1, static_cast<int>(team), [team](std::size_t) {
-        return std::pair<std::uint64_t, std::uint64_t>{0, static_cast<std::uint64_t>(kChunks * team)};
-      });
-      detail::tail_stealing_test_delay(t);
-      detail::tail_stealing_count(ts.run(0, t, [&f, n, team](std::size_t b) {
-        // Chunk b: piece b % kChunks of thread b / kChunks's static range (libgomp's split:
-        // the first n % team threads one index more).
-        const std::ptrdiff_t owner = static_cast<std::ptrdiff_t>(b) / kChunks;
-        const std::ptrdiff_t piece = static_cast<std::ptrdiff_t>(b) % kChunks;
-        const std::ptrdiff_t q = n / team, r = n % team;
-        const std::ptrdiff_t lo = owner * q + std::min(owner, r), len = q + (owner < r ? 1 : 0);
-        const std::ptrdiff_t end = lo + len * (piece + 1) / kChunks;
-        for (std::ptrdiff_t i = lo + len * piece / kChunks; i < end; ++i) f(i);
-      }));
-    }
+    const std::ptrdiff_t team = omp_get_max_threads();
+    for_blocks(kChunks * team, true, ts, [&f, n, team](std::ptrdiff_t b) {
+      // Chunk b: piece b % kChunks of thread b / kChunks's static range (libgomp's split:
+      // the first n % team threads one index more).
+      const std::ptrdiff_t owner = b / kChunks, piece = b % kChunks;
+      const std::ptrdiff_t q = n / team, r = n % team;
+      const std::ptrdiff_t lo = owner * q + std::min(owner, r), len = q + (owner < r ? 1 : 0);
+      const std::ptrdiff_t end = lo + len * (piece + 1) / kChunks;
+      for (std::ptrdiff_t i = lo + len * piece / kChunks; i < end; ++i) f(i);
+    });
     return;
   }
 #endif
@@ -176,11 +162,13 @@ double World::critical_time_step() const {
 
 void World::step() {
   auto t0 = Clock::now();
-  predict();  // also refreshes the world vertices and clears the forces
+  // The predictor's pass also refreshes the world vertices, clears the forces and checks
+  // the Verlet skin.
+  const bool rebuild = predict();
   profile.predict += seconds_since(t0);
 
   t0 = Clock::now();
-  if (broadphase.needs_rebuild(grains, parallel())) broadphase.rebuild(grains, pairs, parallel());
+  if (rebuild) broadphase.rebuild(grains, pairs, parallel());
   profile.broadphase += seconds_since(t0);
 
   t0 = Clock::now();
@@ -201,8 +189,7 @@ void World::step() {
 
   t0 = Clock::now();
   dissipate();
-  account_work();
-  refresh_energies();
+  account_work();  // and the kinetic energies of the new state, in the same pass
   profile.damping += seconds_since(t0);
 
   time += settings_.dt;
@@ -210,18 +197,21 @@ void World::step() {
   ++profile.steps;
 }
 
-void World::predict() {
+bool World::predict() {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(grains.size());
+  const bool listed = broadphase.has_list(grains);
+  std::atomic<bool> moved{!listed};  // a logical or: the same whichever thread sets it
   start_position_.resize(grains.size());
   start_angle_.resize(grains.size());
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
   // One pass over blocks of grains: start state for the work books, Taylor predictor, the
   // predicted rates for the contacts stage, world vertices, cleared force (all independent
-  // per grain). The rotations' sines and cosines of a block are formed together, in
-  // vector lanes (sincos_block: the same bits as one grain at a time).
+  // per grain), the Verlet check (Broadphase::moved_too_far). The rotations' sines and
+  // cosines of a block are formed together, in vector lanes (sincos_block: the same bits
+  // as one grain at a time).
   const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
-  for_index(nb, parallel(), stealing_, [this, n](std::ptrdiff_t b) {
+  for_index(nb, parallel(), stealing_, [this, n, listed, &moved](std::ptrdiff_t b) {
     const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
     double phi[kRotationBlock] = {}, sn[kRotationBlock], cs[kRotationBlock];  // (= {}: GCC cannot see phi filled)
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
@@ -235,12 +225,16 @@ void World::predict() {
       phi[i - i0] = grains.ang[i][0];
     }
     sincos_block(phi, sn, cs, static_cast<std::size_t>(i1 - i0));
+    bool far = false;
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
       grains.update_world(static_cast<std::size_t>(i), cs[i - i0], sn[i - i0]);
       grains.force[i] = Vec2{};
       grains.torque[i] = 0.0;
+      if (listed) far |= broadphase.moved_too_far(grains, static_cast<std::size_t>(i));
     }
+    if (far) moved.store(true, std::memory_order_relaxed);
   });
+  return moved.load(std::memory_order_relaxed);
 }
 
 void World::clear_forces() {
@@ -381,6 +375,41 @@ void World::contacts_stage() {
   }
 }
 
+// The per-grain steps of the passes below, inline: called once per grain in a loop.
+inline void World::open_external_books(std::size_t i) {
+  // ext_force collects what acts on the packing from outside, for the work books: body
+  // force and loads on free grains; on a prescribed grain, the driver, which balances
+  // whatever the packing exerts on it. It starts as minus the contact part of a grain that
+  // is not fixed and gets the whole force back when the step's forces are complete
+  // (close_external_books). Its storage is the rates' (store_rates), free after the
+  // contacts stage and already sized for every grain.
+  if (grains.motion[i] == Motion::Fixed) {
+    step_.vec[i] = Vec2{};
+    step_.rot[i] = 0.0;
+  } else {
+    step_.vec[i] = -grains.force[i];
+    step_.rot[i] = -grains.torque[i];
+  }
+  const Vec2 g = settings_.gravity;
+  // (Only when there is gravity: adding +0 would turn a force of -0 into +0.)
+  if ((g.x != 0.0 || g.y != 0.0) && grains.motion[i] == Motion::Free) grains.force[i] += g * grains.mass[i];
+}
+
+inline void World::close_external_books(std::size_t i) {
+  if (grains.motion[i] == Motion::Free) {
+    step_.vec[i] += grains.force[i];
+    step_.rot[i] += grains.torque[i];
+  }
+}
+
+inline void World::add_kinetic(std::size_t i, double& translational, double& rotational) const {
+  if (grains.motion[i] != Motion::Free) return;
+  const double dt = settings_.dt;
+  translational += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
+  const double w = grains.spin(i, dt);
+  rotational += 0.5 * grains.inertia[i] * w * w;
+}
+
 void World::accumulate_stage() {
   // Every grain sums its contacts in key order, so the forces are bit-identical for every
   // thread count. One thread streams through the pairs in key order; threads gather per
@@ -399,6 +428,7 @@ void World::accumulate_stage() {
       grains.force[j] -= f;
       grains.torque[j] -= cross(c - grains.position(j), f);
     }
+    for (std::size_t i = 0; i < grains.size(); ++i) open_external_books(i);
     return;
   }
   schedule_.update(pairs, grains);
@@ -421,74 +451,53 @@ void World::accumulate_stage() {
     }
     grains.force[i] = force;
     grains.torque[i] = torque;
+    open_external_books(i);
   });
 }
 
 void World::external_stage() {
-  // ext_force collects what acts on the packing from outside, for the work books:
-  // body force and loads on free grains; on a prescribed grain, the driver, which
-  // balances whatever the packing exerts on it.
-  const std::size_t n = grains.size();
-  // The rates' storage (store_rates), free now and already sized for every grain.
-  std::vector<Vec2>& ext_force = step_.vec;
-  std::vector<double>& ext_torque = step_.rot;
-  // Per-grain passes (on the threads for large samples: independent per grain, so the
-  // same bits whatever the thread count).
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
-    if (grains.motion[i] == Motion::Fixed) {
-      ext_force[i] = Vec2{};
-      ext_torque[i] = 0.0;
-    } else {
-      // Prescribed: the driver balances the packing. Free: minus the contact part, added
-      // back below.
-      ext_force[i] = -grains.force[i];
-      ext_torque[i] = -grains.torque[i];
-    }
-  });
-  const Vec2 g = settings_.gravity;
-  if (g.x != 0.0 || g.y != 0.0)
-    for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, g](std::ptrdiff_t i) {
-      if (grains.motion[i] == Motion::Free) grains.force[i] += g * grains.mass[i];
-    });
+  // The contact forces are summed and the body force added (open_external_books); the
+  // loads add theirs.
   for (auto& load : loads) load->apply(*this);
-  for_index(static_cast<std::ptrdiff_t>(n), parallel(), stealing_, [this, &ext_force, &ext_torque](std::ptrdiff_t i) {
-    if (grains.motion[i] == Motion::Free) {
-      ext_force[i] += grains.force[i];
-      ext_torque[i] += grains.torque[i];
-    }
-  });
 }
 
 void World::account_work() {
   // Work of the external forces over the step: force times the displacement of the
-  // step (x^{n+1} - x^n), exact for forces constant over the step.
+  // step (x^{n+1} - x^n), exact for forces constant over the step. The kinetic energies
+  // of the new state are summed in the same pass (the same blocks and additions as
+  // refresh_energies).
   const Vec2* const ext_force = step_.vec.data();
   const double* const ext_torque = step_.rot.data();
-  const auto w = blocked_sums<1>(grains.size(), parallel(), stealing_, [&](std::size_t i, std::array<double, 1>& acc) {
+  const auto w = blocked_sums<3>(grains.size(), parallel(), stealing_, [&](std::size_t i, std::array<double, 3>& acc) {
     if (grains.motion[i] == Motion::Fixed) return;
     acc[0] += dot(ext_force[i], grains.lin[i][0] - start_position_[i]) +
               ext_torque[i] * (grains.ang[i][0] - start_angle_[i]);
+    add_kinetic(i, acc[1], acc[2]);
   });
   energies.work_external += w[0];
+  energies.kinetic_translational = w[1];
+  energies.kinetic_rotational = w[2];
 }
 
 void World::correct() {
   const double h = 0.5 * settings_.dt * settings_.dt;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(grains.size());
-  const auto one = [this, h](std::ptrdiff_t i, std::uint32_t& bad) {
-    if (grains.motion[i] != Motion::Free) return;
+  // Grain i with the step's forces complete: the external books close, then the Gear
+  // corrector (model.md §4). Returns whether its new state is not finite.
+  const auto one = [this, h](std::size_t i) {
+    close_external_books(i);
+    if (grains.motion[i] != Motion::Free) return false;
     gear::correct(grains.lin[i], grains.force[i] / grains.mass[i], h);
     gear::correct(grains.ang[i], grains.torque[i] / grains.inertia[i], h);
     const Vec2 x = grains.lin[i][0];
-    if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(grains.ang[i][0]) ||
-        !std::isfinite(grains.lin[i][1].x) || !std::isfinite(grains.lin[i][1].y))
-      bad = std::min(bad, static_cast<std::uint32_t>(i));
+    return !std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(grains.ang[i][0]) ||
+           !std::isfinite(grains.lin[i][1].x) || !std::isfinite(grains.lin[i][1].y);
   };
   // The lowest bad grain, whichever thread finds it: a minimum does not depend on the order.
   std::atomic<std::uint32_t> lowest{std::uint32_t(-1)};
   for_index(n, parallel(), stealing_, [&](std::ptrdiff_t i) {
-    std::uint32_t b = std::uint32_t(-1);
-    one(i, b);
+    if (!one(static_cast<std::size_t>(i))) return;
+    const std::uint32_t b = static_cast<std::uint32_t>(i);
     for (std::uint32_t cur = lowest.load(std::memory_order_relaxed);
          b < cur && !lowest.compare_exchange_weak(cur, b, std::memory_order_relaxed);) {
     }
@@ -523,14 +532,8 @@ std::vector<ContactRecord> World::contact_snapshot() const {
 }
 
 void World::refresh_energies() {
-  const double dt = settings_.dt;
-  const auto k =
-      blocked_sums<2>(grains.size(), parallel(), stealing_, [this, dt](std::size_t i, std::array<double, 2>& acc) {
-        if (grains.motion[i] != Motion::Free) return;
-        acc[0] += 0.5 * grains.mass[i] * norm2(grains.velocity(i, dt));
-        const double w = grains.spin(i, dt);
-        acc[1] += 0.5 * grains.inertia[i] * w * w;
-      });
+  const auto k = blocked_sums<2>(grains.size(), parallel(), stealing_,
+                                 [this](std::size_t i, std::array<double, 2>& acc) { add_kinetic(i, acc[0], acc[1]); });
   energies.kinetic_translational = k[0];
   energies.kinetic_rotational = k[1];
 }

@@ -5,6 +5,7 @@
 // contact can appear between two non-candidates. Nothing here is O(N^2): grains much
 // larger than the typical one (a base plate, a wall) are kept out of the grid and
 // tested against every grain, O(N * large).
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -17,10 +18,17 @@ class Broadphase {
  public:
   double skin = 0.0;  ///< [m]; 0 chooses 0.1 x the median grain radius at the first build
 
-  /// True when the list must be rebuilt before the narrowphase of this step.
-  /// With `parallel`, the grains are checked on the OpenMP threads (the answer is the
-  /// same: every grain is tested, the result is their logical or).
-  bool needs_rebuild(const Grains& g, bool parallel = false) const;
+  /// True when the list must be rebuilt before the narrowphase of this step: there is
+  /// none for these grains yet, or some grain has moved too far.
+  bool needs_rebuild(const Grains& g) const;
+  /// Whether a list has been built for these grains (the reference positions exist).
+  bool has_list(const Grains& g) const { return ref_position.size() == g.size(); }
+  /// Whether grain i has moved (translation plus rotation times its radius) by more than
+  /// half the skin since the last build; only with has_list. The step checks this in the
+  /// predictor's pass over the grains (World::predict), which saves a pass of its own.
+  bool moved_too_far(const Grains& g, std::size_t i) const {
+    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i] > 0.5 * skin;
+  }
   /// Rebuilds `pairs` from the current world vertices, keeping history by key.
   void rebuild(const Grains& g, PairList& pairs, bool parallel = false);
   std::uint64_t rebuild_count() const { return rebuilds_; }

@@ -24,6 +24,20 @@
 
 namespace polydem {
 
+namespace detail {
+/// Testing hook: thread `thread` of a team waits `microseconds` before its share of each
+/// tail-stealing loop of the step (the contacts stage, each damping colour, the per-grain
+/// passes), so that the others take over its blocks. -1 (the default): no delay. Not
+/// thread-safe: set it while no step runs.
+void set_tail_stealing_delay(int thread, int microseconds);
+/// Blocks taken from another thread's range since the last reset (for tests).
+std::size_t tail_stealing_stolen(bool reset = false);
+/// TailStealing::run's hooks: the testing delay (a no-op unless a test set it) and the
+/// stolen-blocks count.
+void tail_stealing_test_delay(int thread);
+void tail_stealing_count(std::size_t stolen);
+}  // namespace detail
+
 class TailStealing {
  public:
   TailStealing() = default;
@@ -33,8 +47,11 @@ class TailStealing {
   TailStealing& operator=(const TailStealing&) { return *this; }
 
   /// Splits each of `segments` ranges [lo(s), hi(s)) among `threads` threads as
-  /// schedule(static) does (the first hi - lo mod threads get one block more). Call from
-  /// one thread, then let the team pass a barrier before run().
+  /// schedule(static) does (the first hi - lo mod threads get one block more). Call before
+  /// the parallel region, from the thread that opens it (omp_get_max_threads() threads):
+  /// the region's start orders these stores before the team's loads, so the team needs no
+  /// barrier of its own before run(). A thread the host holds back at the region's start
+  /// then no longer holds up the others: they take its range from the back meanwhile.
   template <class Bounds>
   void assign(std::size_t segments, int threads, Bounds&& bounds) {
     const std::size_t need = segments * static_cast<std::size_t>(threads);
@@ -57,12 +74,14 @@ class TailStealing {
   }
 
   /// Thread t's part of segment s: f(block) for its own range front to back, then for the
-  /// blocks left at the back of the other threads' ranges. Returns how many blocks it took
-  /// from others (a figure for tests).
+  /// blocks left at the back of the other ranges. Every range is emptied by whichever
+  /// threads run, so a team smaller than planned (a nested region, OMP_DYNAMIC) still
+  /// runs every block once; a thread beyond the plan only steals.
   template <class F>
-  std::size_t run(std::size_t s, int t, F&& f) {
+  void run(std::size_t s, int t, F&& f) {
+    detail::tail_stealing_test_delay(t);
     Slot* row = &slot_[s * threads_];
-    while (true) {  // own range, from the front
+    while (t < threads_) {  // own range, from the front
       std::uint64_t r = row[t].range.load(std::memory_order_relaxed);
       const std::uint64_t front = r >> 32, back = r & 0xffffffffu;
       if (front >= back) break;
@@ -70,7 +89,9 @@ class TailStealing {
         f(static_cast<std::size_t>(front));
     }
     std::size_t stolen = 0;
-    for (int v = 1; v < threads_; ++v) {  // the others' tails
+    // The others' tails; the last v is t's own range again, empty by now unless t is
+    // beyond the plan (then v runs over every range).
+    for (int v = 1; v <= threads_; ++v) {
       std::atomic<std::uint64_t>& victim = row[(t + v) % threads_].range;
       while (true) {
         std::uint64_t r = victim.load(std::memory_order_relaxed);
@@ -82,7 +103,7 @@ class TailStealing {
         }
       }
     }
-    return stolen;
+    detail::tail_stealing_count(stolen);
   }
 
  private:
@@ -93,19 +114,5 @@ class TailStealing {
   std::size_t capacity_ = 0;
   int threads_ = 1;
 };
-
-namespace detail {
-/// Testing hook: thread `thread` of a team waits `microseconds` before its share of each
-/// tail-stealing loop of the step (the contacts stage, each damping colour, the per-grain
-/// passes), so that the others take over its blocks. -1 (the default): no delay. Not
-/// thread-safe: set it while no step runs.
-void set_tail_stealing_delay(int thread, int microseconds);
-/// Blocks taken from another thread's range since the last reset (for tests).
-std::size_t tail_stealing_stolen(bool reset = false);
-/// Applies the testing delay (for the loops that steal; a no-op unless a test set it).
-void tail_stealing_test_delay(int thread);
-/// Adds to the stolen-blocks count.
-void tail_stealing_count(std::size_t stolen);
-}  // namespace detail
 
 }  // namespace polydem

@@ -122,14 +122,17 @@ class World {
 
  private:
   bool parallel() const { return grains.size() >= settings_.parallel_min_grains; }
-  void predict();
+  bool predict();  // returns whether the Verlet list must be rebuilt
   void clear_forces();
   void contacts_stage();
   void accumulate_stage();
+  void open_external_books(std::size_t i);
   void external_stage();
+  void close_external_books(std::size_t i);
   void correct();
   void dissipate();
   void account_work();
+  void add_kinetic(std::size_t i, double& translational, double& rotational) const;
 
   WorldSettings settings_;
   std::vector<Material> materials_;
@@ -153,8 +156,8 @@ class World {
   // - from predict (or initialize_accelerations) to the contacts stage, each grain's
   //   velocity x'/dt and spin phi'/dt (store_rates), read for each of the grain's ~5.6
   //   contacts instead of dividing again;
-  // - from the external stage to account_work, the external force and torque of the step
-  //   (work books).
+  // - from the accumulate stage (open_external_books) to account_work, the external force
+  //   and torque of the step (work books).
   struct PerGrainStep {
     std::vector<Vec2> vec;    // velocity, then external force
     std::vector<double> rot;  // spin, then external torque
