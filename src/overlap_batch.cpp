@@ -248,7 +248,7 @@ POLYDEM_BATCH_TARGET __m512i state_errors(__m512i s, __m512i out, __m512i in, __
 }
 
 // col_na: column_bits8 of NA (bit i: a's vertex i is outside some edge line of b);
-// alln: the mask of a's n vertices, (1 << n) - 1.
+// alln: the mask of a's n vertices, (1 << n) - 1 (batch8's `valid`).
 POLYDEM_BATCH_TARGET Many many_topology(__m512i xm, __m512i NB, __m512i NA, __m512i col_na, __m512i alln, __m512i n,
                                         __m512i m) {
   const __m512i one = _mm512_set1_epi64(1), ones8 = _mm512_set1_epi8(1);
@@ -482,12 +482,11 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // crossings states).
   __m512i unused_dup = _mm512_setzero_si512();
   const __m512i col_na = column_bits8(NA, unused_dup);
-  const __m512i alln = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
   Many mc{};
   mc.bad = many;
   const bool any_many = (many & ~apart & ~zero) != 0;
   if (any_many) {
-    mc = many_topology(xm, NB, NA, col_na, alln, n, m);
+    mc = many_topology(xm, NB, NA, col_na, valid, n, m);
     mc.bad &= many;
     qe = _mm512_mask_blend_epi64(many, qe, lowest_bit(mc.xe));
     ql = _mm512_mask_blend_epi64(many, ql, lowest_bit(mc.xl));
@@ -500,7 +499,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // before writing anything: the lane's result is Overlap{} without overlap, as for boxes
   // apart. Lanes where b might be inside a, or a inside b (or, at a round-off tie, some
   // vertices of a inside b and some not: chains_core asks the robust path), stay general.
-  const __mmask8 a_outside = _mm512_cmpeq_epi64_mask(col_na, alln);
+  const __mmask8 a_outside = _mm512_cmpeq_epi64_mask(col_na, valid);
   const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & a_outside);
   __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | below_two | not_ok | mc.bad));
   __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);

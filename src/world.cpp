@@ -380,8 +380,9 @@ inline void World::open_external_books(std::size_t i) {
   // ext_force collects what acts on the packing from outside, for the work books: body
   // force and loads on free grains; on a prescribed grain, the driver, which balances
   // whatever the packing exerts on it. It starts as minus the contact part of a grain that
-  // is not fixed and gets the whole force back when the step's forces are complete
-  // (close_external_books). Its storage is the rates' (store_rates), free after the
+  // is not fixed (0 on a fixed one); a free grain gets its whole force back when the
+  // step's forces are complete (close_external_books), a prescribed one keeps minus the
+  // contact part (the driver). Its storage is the rates' (store_rates), free after the
   // contacts stage and already sized for every grain.
   if (grains.motion[i] == Motion::Fixed) {
     step_.vec[i] = Vec2{};

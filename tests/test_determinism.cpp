@@ -1,6 +1,10 @@
 // Determinism by construction (practices.md): the same input and seed give a
-// bit-identical state hash, whatever the thread count.
+// bit-identical state hash and energy books, whatever the thread count.
 #include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
 
 #ifdef POLYDEM_HAVE_OPENMP
 #include <omp.h>
@@ -48,7 +52,27 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
   w.run(static_cast<std::uint64_t>(steps));
   EXPECT_GT(w.pairs.active_count(), 50u);
   EXPECT_GT(w.broadphase.rebuild_count(), 2u);
-  return state_hash(w);
+  EXPECT_GT(w.energies.work_external, 0.0);  // gravity has done work on the falling grains
+  // The books close (Energies::balance) to the integrator's drift through the impacts at
+  // this time step, ~1 % of the work put in here; an external book lost or misread on the
+  // threads (the scene opens every region, on one thread too) misses by the whole work.
+  EXPECT_LT(std::fabs(w.energies.balance()), 0.03 * w.energies.work_external);
+  // The step sums the kinetic energies in the work books' pass; refresh_energies sums them
+  // on their own: the same blocks and additions, so the same bits.
+  const Energies stepped = w.energies;
+  w.refresh_energies();
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(stepped.kinetic_translational),
+            std::bit_cast<std::uint64_t>(w.energies.kinetic_translational));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(stepped.kinetic_rotational),
+            std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational));
+  // The state and every energy book (the work of gravity goes through the external books
+  // opened in the accumulate pass and closed in the corrector's).
+  std::uint64_t h = state_hash(w);
+  for (double e :
+       {stepped.kinetic_translational, stepped.kinetic_rotational, stepped.elastic_normal, stepped.elastic_tangential,
+        stepped.dissipated_damping, stepped.dissipated_friction, stepped.work_external})
+    h = (h ^ std::bit_cast<std::uint64_t>(e)) * 0x100000001b3ull;
+  return h;
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // TailStealing (include/polydem/tail_stealing.hpp): the ranges are planned for a team
 // before it starts, and whichever threads actually run must run every block exactly once:
 // a team smaller than the plan (a nested region, OMP_DYNAMIC), one larger, or one member
-// held back while the others empty its range.
+// held back while the others empty its range. (The testing delay that holds a thread back
+// at every stealing loop of the step is exercised by
+// Damping.BlocksTakenOverFromASlowThreadGiveTheSameBits.)
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -52,28 +54,40 @@ TEST(TailStealing, EveryBlockRunsOnceWhateverTheTeamAgainstThePlan) {
 }
 
 TEST(TailStealing, AHeldBackThreadsRangeIsTakenByTheOthers) {
-  // Thread 0 sleeps 20 ms before its share (the testing hook); thread 1 runs its 100
-  // trivial blocks in microseconds and then has all that time to empty thread 0's range
-  // from the back. Every block still runs once (above); here thread 1 must have taken
-  // thread 0's blocks, and they must be the ones at the back of its range.
+  // Thread 0 takes its first block and is held there (a handshake, not a timed sleep)
+  // until thread 1 has finished: thread 1 starts only once thread 0 holds block 0, runs its
+  // own range [100, 200) and must then take the rest of thread 0's range, 99 blocks, from
+  // the back, and be counted for them.
   detail::tail_stealing_stolen(true);
-  detail::set_tail_stealing_delay(0, 20000);
   TailStealing ts;
   ts.assign(1, 2, [](std::size_t) { return std::pair<std::uint64_t, std::uint64_t>{0, 200}; });
   std::vector<int> by(200, -1);
-  std::thread t0([&] { ts.run(0, 0, [&](std::size_t b) { by[b] = 0; }); });
-  std::thread t1([&] { ts.run(0, 1, [&](std::size_t b) { by[b] = 1; }); });
+  std::vector<std::size_t> order;  // thread 1's blocks, in the order it ran them
+  std::atomic<bool> holding{false}, done{false};
+  std::thread t0([&] {
+    ts.run(0, 0, [&](std::size_t b) {
+      by[b] = 0;
+      if (b != 0) return;
+      holding.store(true);
+      while (!done.load()) std::this_thread::yield();
+    });
+  });
+  std::thread t1([&] {
+    while (!holding.load()) std::this_thread::yield();
+    ts.run(0, 1, [&](std::size_t b) {
+      by[b] = 1;
+      order.push_back(b);
+    });
+    done.store(true);
+  });
   t0.join();
   t1.join();
-  detail::set_tail_stealing_delay(-1, 0);
-  const std::size_t stolen = detail::tail_stealing_stolen(true);
-  EXPECT_GT(stolen, 0u);
-  std::size_t taken = 0;
-  for (int b = 0; b < 100; ++b) taken += by[b] == 1 ? 1 : 0;
-  EXPECT_EQ(taken, stolen);
-  for (int b = 100; b < 200; ++b) EXPECT_EQ(by[b], 1) << b;  // thread 1's own range
-  // Thread 0 worked from its front, thread 1 from its back: thread 0's blocks come first.
-  for (int b = 1; b < 100; ++b) EXPECT_FALSE(by[b - 1] == 1 && by[b] == 0) << b;
+  EXPECT_EQ(detail::tail_stealing_stolen(true), 99u);
+  EXPECT_EQ(by[0], 0);
+  for (int b = 1; b < 200; ++b) EXPECT_EQ(by[b], 1) << b;
+  ASSERT_EQ(order.size(), 199u);
+  for (std::size_t k = 0; k < 100; ++k) EXPECT_EQ(order[k], 100 + k);    // its own, from the front
+  for (std::size_t k = 100; k < 199; ++k) EXPECT_EQ(order[k], 199 - k);  // thread 0's, from the back
 }
 
 }  // namespace
