@@ -262,8 +262,7 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
       }
 #pragma omp single
       for (std::size_t b = sc.colour_block[ncol]; b < sc.colour_block[ncol + 1]; ++b) sweep(b);
-        // The region's end is the barrier after the scatter.
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(static) nowait  // the region's end is the barrier after the scatter
       for (std::ptrdiff_t i = 0; i < nn; ++i) scatter(static_cast<std::size_t>(i));
     }
   } else

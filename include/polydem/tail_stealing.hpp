@@ -81,28 +81,17 @@ class TailStealing {
   void run(std::size_t s, int t, F&& f) {
     detail::tail_stealing_test_delay(t);
     Slot* row = &slot_[s * threads_];
-    while (t < threads_) {  // own range, from the front
-      std::uint64_t r = row[t].range.load(std::memory_order_relaxed);
-      const std::uint64_t front = r >> 32, back = r & 0xffffffffu;
-      if (front >= back) break;
-      if (row[t].range.compare_exchange_weak(r, ((front + 1) << 32) | back, std::memory_order_acq_rel))
-        f(static_cast<std::size_t>(front));
-    }
+    std::uint64_t b;
+    if (t < threads_)  // own range, from the front
+      while (take(row[t].range, true, b)) f(static_cast<std::size_t>(b));
     std::size_t stolen = 0;
     // The others' tails; the last v is t's own range again, empty by now unless t is
     // beyond the plan (then v runs over every range).
-    for (int v = 1; v <= threads_; ++v) {
-      std::atomic<std::uint64_t>& victim = row[(t + v) % threads_].range;
-      while (true) {
-        std::uint64_t r = victim.load(std::memory_order_relaxed);
-        const std::uint64_t front = r >> 32, back = r & 0xffffffffu;
-        if (front >= back) break;
-        if (victim.compare_exchange_weak(r, (front << 32) | (back - 1), std::memory_order_acq_rel)) {
-          f(static_cast<std::size_t>(back - 1));
-          ++stolen;
-        }
+    for (int v = 1; v <= threads_; ++v)
+      while (take(row[(t + v) % threads_].range, false, b)) {
+        f(static_cast<std::size_t>(b));
+        ++stolen;
       }
-    }
     detail::tail_stealing_count(stolen);
   }
 
@@ -110,6 +99,20 @@ class TailStealing {
   struct alignas(64) Slot {  // one cache line per range: the owners do not share lines
     std::atomic<std::uint64_t> range{0};
   };
+  // One block of a range, from its front (the owner) or its back (a thief), into `block`;
+  // false when the range is empty. A failed exchange reloads the word and tries again.
+  static bool take(std::atomic<std::uint64_t>& range, bool from_front, std::uint64_t& block) {
+    std::uint64_t r = range.load(std::memory_order_relaxed);
+    while (true) {
+      const std::uint64_t front = r >> 32, back = r & 0xffffffffu;
+      if (front >= back) return false;
+      const std::uint64_t next = from_front ? ((front + 1) << 32) | back : (front << 32) | (back - 1);
+      if (range.compare_exchange_weak(r, next, std::memory_order_acq_rel)) {
+        block = from_front ? front : back - 1;
+        return true;
+      }
+    }
+  }
   std::unique_ptr<Slot[]> slot_;
   std::size_t capacity_ = 0;
   int threads_ = 1;
