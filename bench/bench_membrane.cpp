@@ -49,20 +49,33 @@ Packing packing(int side) {
 void BM_BuildMembrane(benchmark::State& state) {
   const Packing p = packing(static_cast<int>(state.range(0)));
   const double theta = static_cast<double>(state.range(1)) * M_PI / 8.0;
+  polydem::MembraneOptions o{theta};
+  o.boundary_band = state.range(2) != 0;
   std::size_t size = 0;
+  polydem::MembraneBuildInfo info;
   for (auto _ : state) {
-    const polydem::Membrane m = polydem::build_membrane(p.v, p.off, {theta});
+    const polydem::Membrane m = polydem::build_membrane(p.v, p.off, o, &info);
     size = m.vertices.size();
     benchmark::DoNotOptimize(size);
   }
   state.counters["grains"] = static_cast<double>(p.off.size() - 1);
   state.counters["membrane_vertices"] = static_cast<double>(size);
+  state.counters["grains_built"] = static_cast<double>(info.grains_built);
+  state.counters["band_attempts"] = static_cast<double>(info.band_attempts);
 }
 
 }  // namespace
 
-// args: grid side (20 -> 400 grains, 100 -> 10,000 grains, 200 -> 40,000), theta_th in pi/8
+// args: grid side (20 -> 400 grains, 100 -> 10,000 grains, 200 -> 40,000), theta_th in
+// pi/8, boundary band on (1: the default) or off (0: every grain, the baseline)
 BENCHMARK(BM_BuildMembrane)
-    ->Args({20, 2})->Args({100, 2})->Args({200, 2})
-    ->Args({20, 4})->Args({100, 4})->Args({100, 1})
+    ->Args({20, 2, 1})
+    ->Args({100, 2, 1})
+    ->Args({200, 2, 1})
+    ->Args({20, 4, 1})
+    ->Args({100, 4, 1})
+    ->Args({100, 1, 1})
+    ->Args({20, 2, 0})
+    ->Args({100, 2, 0})
+    ->Args({200, 2, 0})
     ->Unit(benchmark::kMillisecond);

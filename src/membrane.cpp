@@ -4,11 +4,14 @@
 
 #include "polydem/predicates.hpp"
 
+#include "membrane_band.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 #include <utility>
@@ -18,6 +21,10 @@ namespace {
 
 using u32 = std::uint32_t;
 constexpr u32 kNone = std::numeric_limits<u32>::max();
+// The boundary band is tried from this many grains on (below, the interior it leaves
+// out is small), and given up when it selects more than this share of them.
+constexpr std::size_t kBandMinGrains = 256;
+constexpr double kBandMaxShare = 0.7;
 
 // Every orientation decision of the builder (hull, segment crossings, inside a grain) is
 // exact (orient_sign): with rounded signs, which far-away edges and grains a test met,
@@ -93,17 +100,42 @@ struct Grid {
   }
 };
 
+void validate(std::span<const Vec2> wv, std::span<const u32> off, const MembraneOptions& o) {
+  if (off.size() < 2 || off.front() != 0 || off.back() != wv.size())
+    throw std::invalid_argument("build_membrane: offsets must have n+1 entries from 0 to vertices.size()");
+  for (std::size_t g = 0; g + 1 < off.size(); ++g)
+    if (off[g + 1] < off[g] + 3) throw std::invalid_argument("build_membrane: a grain has fewer than 3 vertices");
+  if (!(o.theta_th >= 0.0 && o.theta_th < M_PI))
+    throw std::invalid_argument("build_membrane: theta_th must be in [0, pi)");
+  if (!(o.cell_scale >= 0.25 && o.cell_scale <= 16.0))
+    throw std::invalid_argument("build_membrane: cell_scale must be in [0.25, 16]");
+  for (const Vec2& p : wv)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw std::invalid_argument("build_membrane: non-finite vertex");
+}
+
+/// What a build from the boundary band knows of the whole input: the band and its depth,
+/// and the numbers of positions and grains the grids are sized for (those of the whole
+/// input, so that the cells are as fine as a whole build's).
+struct BandContext {
+  const membrane_band::Band* band;
+  double depth;
+  std::size_t positions, grains;
+};
+
 class Builder {
  public:
-  Builder(std::span<const Vec2> v, std::span<const u32> off, const MembraneOptions& o)
-      : wv_(v), off_(off), theta_(o.theta_th), cell_scale_(o.cell_scale) {}
+  Builder(std::span<const Vec2> v, std::span<const u32> off, const MembraneOptions& o,
+          std::optional<BandContext> band = std::nullopt)
+      : wv_(v), off_(off), theta_(o.theta_th), cell_scale_(o.cell_scale), band_(band) {}
 
-  Membrane run() {
-    validate();
+  /// nullopt when a build from the band looked outside it (its result could then differ
+  /// from the whole input's).
+  std::optional<Membrane> run() {
     dedupe();
     build_grid();
     hull();
     refine();
+    if (!inside_band_) return std::nullopt;
     return output();
   }
 
@@ -112,6 +144,8 @@ class Builder {
   std::span<const u32> off_;
   double theta_;
   double cell_scale_;
+  std::optional<BandContext> band_;
+  bool inside_band_ = true;  // every query of a build from the band stayed inside it
   // The builder indexes every vertex of the sample, and its first build is the peak of a
   // run's memory (docs/performance.md, "Memory"), so per vertex it keeps its place in
   // the sorted order and a cell entry only (4 bytes each): a unique position is named by
@@ -138,18 +172,6 @@ class Builder {
   std::vector<u32> cell_stamp_;  // per grid_ cell, for nearest_candidate
   u32 stamp_id_ = 0;
   u32 start_ = kNone;
-
-  void validate() {
-    if (off_.size() < 2 || off_.front() != 0 || off_.back() != wv_.size())
-      throw std::invalid_argument("build_membrane: offsets must have n+1 entries from 0 to vertices.size()");
-    for (std::size_t g = 0; g + 1 < off_.size(); ++g)
-      if (off_[g + 1] < off_[g] + 3) throw std::invalid_argument("build_membrane: a grain has fewer than 3 vertices");
-    if (!(theta_ >= 0.0 && theta_ < M_PI)) throw std::invalid_argument("build_membrane: theta_th must be in [0, pi)");
-    if (!(cell_scale_ >= 0.25 && cell_scale_ <= 16.0))
-      throw std::invalid_argument("build_membrane: cell_scale must be in [0.25, 16]");
-    for (const Vec2& p : wv_)
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw std::invalid_argument("build_membrane: non-finite vertex");
-  }
 
   /// Position of unique position u: that of its representative (lowest global index).
   Vec2 pos(u32 u) const { return wv_[order_[u]]; }
@@ -203,7 +225,7 @@ class Builder {
     const double w = xmax - xmin, hgt = ymax - ymin;
     const double ext = std::max(w, hgt);
     diag_ = std::hypot(w, hgt);
-    const double n = static_cast<double>(m_);
+    const double n = static_cast<double>(band_ ? band_->positions : m_);
     double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 2.0 * cell_scale_;
     if (!(h > 0.0)) h = 1.0;
     h = std::max(h, ext / 4096.0);
@@ -225,7 +247,8 @@ class Builder {
     cell_stamp_.assign(cells, 0);
     // grains by bounding box, for the "vertex strictly inside another grain" test
     const u32 ng = static_cast<u32>(off_.size() - 1);
-    double hg = std::max(2.0 * cell_scale_ * std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng), ext / 4096.0);
+    const double ng_cells = static_cast<double>(band_ ? band_->grains : ng);
+    double hg = std::max(2.0 * cell_scale_ * std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / ng_cells), ext / 4096.0);
     if (!(hg > 0.0)) hg = 1.0;  // all vertices at one point (refused later as collinear)
     ggrid_ = {xmin, ymin, hg, std::max(1, static_cast<int>(std::floor(w / hg)) + 1),
               std::max(1, static_cast<int>(std::floor(hgt / hg)) + 1)};
@@ -393,11 +416,13 @@ class Builder {
     const double band = grid_.h;
     u32 best = kNone;
     double best_s = std::numeric_limits<double>::infinity();
+    double reached = 0.0;  // the top of the last band searched
     ++stamp_id_;
     for (int k = 0;; ++k) {
       const double lo = k * band;
       if (lo > hmax) break;
       const double hi = std::min((k + 1) * band, hmax);
+      reached = hi;
       const Vec2 quad[4] = {pa - ext + nrm * lo, pb + ext + nrm * lo, pb + ext + nrm * hi, pa - ext + nrm * hi};
       grid_.cover(quad, 4, [&](std::size_t c) {
         // Bands overlap cells; a cell's points were all examined on its first visit.
@@ -420,7 +445,23 @@ class Builder {
       if (best != kNone && best_s / len <= hi) break;
       if (hi >= hmax) break;
     }
+    if (band_) certify(pa - ext, pb + ext, nrm, reached);
     return best;
+  }
+
+  // The answer of nearest_candidate is the lowest of the admissible positions in the lens
+  // up to the height `reached` (those above cannot rank lower), and the tests of the
+  // refinement that follow look at positions and grains within the rectangle over
+  // [from, to] of that height: c, the new edges and the grains at their corners. When the
+  // band holds the rectangle (enlarged by its margin), the band's selection has every
+  // position in it and every grain that reaches into it, so the whole input's build
+  // takes the same decision. Otherwise the band's build is abandoned.
+  void certify(Vec2 from, Vec2 to, Vec2 nrm, double reached) {
+    const double m = band_->band->margin;
+    const Vec2 along = (to - from) / norm(to - from) * m;
+    const Vec2 lo = nrm * -m, hi = nrm * (reached + m);
+    const Vec2 corners[4] = {from - along + lo, to + along + lo, to + along + hi, from - along + hi};
+    if (!band_->band->holds(corners, band_->depth)) inside_band_ = false;
   }
 
   bool try_refine(u32 a, u32 b, u32 c) {
@@ -474,7 +515,7 @@ class Builder {
       if (a == start_) break;
     }
     std::reverse(work.begin(), work.end());  // process in CCW order from the start
-    while (!work.empty()) {
+    while (!work.empty() && inside_band_) {
       const auto [a, b] = work.back();
       work.pop_back();
       if (next(a) != b) continue;
@@ -503,9 +544,36 @@ class Builder {
 }  // namespace
 
 Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const std::uint32_t> offsets,
-                        const MembraneOptions& options) {
-  Builder b(world_vertices, offsets, options);
-  return b.run();
+                        const MembraneOptions& options, MembraneBuildInfo* info) {
+  validate(world_vertices, offsets, options);
+  MembraneBuildInfo local;
+  MembraneBuildInfo& report = info ? *info : local;
+  report = {};
+  const std::size_t grains = offsets.size() - 1;
+  if (options.boundary_band && grains >= kBandMinGrains) {
+    if (const auto band = membrane_band::Band::around(world_vertices)) {
+      const membrane_band::GrainSizes size = membrane_band::grain_sizes(world_vertices, offsets);
+      // A band one mean grain size deep held every query at the first try on the
+      // benchmark packings and the step scenes (docs/membrane.md, "The boundary band");
+      // a deep pore or an outlier grain asks for more: double the depth until the band
+      // would be most of the input, then build from every grain.
+      // (Grains that are all points have no size to start from: built from every grain.)
+      for (double depth = size.mean; depth > 0.0; depth *= 2.0) {
+        const membrane_band::Selection sel =
+            membrane_band::select(*band, world_vertices, offsets, depth + band->margin, size.max);
+        if (static_cast<double>(sel.grains.size()) > kBandMaxShare * static_cast<double>(grains)) break;
+        ++report.band_attempts;
+        Builder b(sel.vertices, sel.offsets, options, BandContext{&*band, depth, world_vertices.size(), grains});
+        if (std::optional<Membrane> m = b.run()) {
+          for (MembraneVertex& v : m->vertices) v.grain = sel.grains[v.grain];
+          report.grains_built = sel.grains.size();
+          return std::move(*m);
+        }
+      }
+    }
+  }
+  report.grains_built = grains;
+  return *Builder(world_vertices, offsets, options).run();
 }
 
 std::vector<Vec2> membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,

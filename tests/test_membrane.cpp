@@ -373,6 +373,76 @@ TEST(Membrane, ResultDoesNotDependOnGridCells) {
     }
 }
 
+// The build from the boundary band (docs/membrane.md, "The boundary band") must give the
+// membrane of the whole input, bit for bit: on packings large enough for the band to be
+// tried, at every threshold, with pores, notches at the border, overlaps, offsets and
+// scales. The band must also have been used (grains_built below the total), or the
+// comparison would show nothing.
+TEST(Membrane, BoundaryBandBuildIsTheWholeInputsBuild) {
+  struct Case {
+    std::uint64_t seed;
+    int nx, ny;
+    double d;
+    Vec2 origin;
+    double holes, deform;
+  };
+  const Case cases[] = {{1, 30, 30, 1.0, {0, 0}, 0.0, 0.0},
+                        {2, 40, 25, 1e-3, {-0.037, 0.12}, 0.1, 0.15},
+                        {3, 25, 60, 1.0, {-37.0, 120.0}, 0.3, 0.4},
+                        {4, 50, 50, 0.01, {5.0, 5.0}, 0.05, 0.15},
+                        {5, 70, 20, 1.0, {1e4, -3e4}, 0.2, 0.0}};
+  int used = 0, tried = 0;
+  for (const Case& c : cases) {
+    const Sample s = jittered(c.seed, c.nx, c.ny, c.d, c.origin, c.holes, c.deform);
+    for (double th : {1e-9, M_PI / 8, M_PI / 4, M_PI / 2, 2.5}) {
+      SCOPED_TRACE(::testing::Message() << "seed " << c.seed << " theta " << th);
+      MembraneOptions all{th};
+      all.boundary_band = false;
+      MembraneBuildInfo info;
+      const Membrane m = build_membrane(s.v, s.off, {th}, &info);
+      EXPECT_EQ(m.vertices, build_membrane(s.v, s.off, all).vertices);
+      ++tried;
+      used += info.band_attempts > 0 && info.grains_built < s.grains();
+    }
+  }
+  EXPECT_GE(used, tried - 5) << "the band was not used: the comparison shows nothing";
+}
+
+// Where the membrane follows a channel deep into the sample, a band two grains deep
+// does not hold the queries: the build must notice, and deepen the band or build from
+// every grain. A slot 4 cells wide and 26 deep into a 40 x 40 grid of unit squares at
+// theta_th = 2: the membrane goes down to the slot's floor. Fails when the builder does
+// not check that its queries stayed in the band (it then returns the band's membrane,
+// which bridges the slot).
+TEST(Membrane, BoundaryBandDeepensWhereTheMembraneGoesDeep) {
+  std::set<std::pair<int, int>> slot;
+  for (int i = 0; i < 26; ++i)
+    for (int j = 18; j < 22; ++j) slot.insert({i, j});
+  const Sample s = squares(40, 40, slot);
+  MembraneOptions all{2.0};
+  all.boundary_band = false;
+  const Membrane whole = build_membrane(s.v, s.off, all);
+  MembraneBuildInfo info;
+  const Membrane m = build_membrane(s.v, s.off, {2.0}, &info);
+  EXPECT_EQ(m.vertices, whole.vertices);
+  EXPECT_GE(info.band_attempts, 1);
+  const std::vector<Vec2> p = membrane_positions(m, s.v, s.off);
+  EXPECT_TRUE(std::any_of(p.begin(), p.end(), [](Vec2 q) { return q.x == 26.0 && q.y == 20.0; }));
+  EXPECT_DOUBLE_EQ(area(p), 40.0 * 40.0 - 4.0 * 26.0);  // every square, and no more
+}
+
+// Grains without size (all vertices of each at one point) give the band no depth to
+// start from: the build must still end, from every grain.
+TEST(Membrane, BoundaryBandOfGrainsWithoutSizeBuildsFromEveryGrain) {
+  Sample s;
+  for (int j = 0; j < 20; ++j)
+    for (int i = 0; i < 20; ++i) s.add(std::vector<Vec2>(3, Vec2(i, j + 0.01 * i)), {});
+  MembraneBuildInfo info;
+  const Membrane m = build_membrane(s.v, s.off, {M_PI / 4}, &info);
+  EXPECT_EQ(info.grains_built, s.grains());
+  EXPECT_GE(m.vertices.size(), 3u);
+}
+
 TEST(Membrane, RejectsBadInput) {
   Sample s;
   s.add({{0, 0}, {1, 0}, {0, 1}}, {0.3, 0.3});

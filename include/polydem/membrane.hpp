@@ -38,6 +38,17 @@ struct MembraneOptions {
   /// exact, docs/membrane.md, "Exact predicates"); smaller cells cost memory, larger
   /// ones time.
   double cell_scale = 1.0;
+  /// Build from the grains near the boundary only, when the sample is large enough for
+  /// it to pay (docs/membrane.md, "The boundary band"). The membrane is the same as
+  /// without (the build proves that every query stayed in the band, and builds from all
+  /// grains when one did not); off is for cross-checks.
+  bool boundary_band = true;
+};
+
+/// How a build went (for tests and benchmarks).
+struct MembraneBuildInfo {
+  std::size_t grains_built = 0;  // grains the returned membrane was built from
+  int band_attempts = 0;         // builds from the boundary band tried (0: none)
 };
 
 /// Builds the membrane around the grains. Grain g has the counter-clockwise convex
@@ -48,10 +59,11 @@ struct MembraneOptions {
 /// outside [0.25, 16],
 /// non-finite coordinates, or when all vertices are collinear.
 /// Cost: O(V log V) for the hull plus roughly O(M * (L/h)) for the refinement, V the
-/// number of vertices, M the membrane size, L/h the edge length in grid cells.
+/// number of vertices, M the membrane size, L/h the edge length in grid cells; with the
+/// boundary band, O(V) plus the same on the band's vertices.
 /// Call it again whenever the packing has moved (e.g. every N steps).
 Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const std::uint32_t> offsets,
-                        const MembraneOptions& options = {});
+                        const MembraneOptions& options = {}, MembraneBuildInfo* info = nullptr);
 
 /// World positions of the membrane vertices, in membrane order.
 std::vector<Vec2> membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,
