@@ -22,9 +22,12 @@ namespace {
 using u32 = std::uint32_t;
 constexpr u32 kNone = std::numeric_limits<u32>::max();
 // The boundary band is tried from this many grains on (below, the interior it leaves
-// out is small), and given up when it selects more than this share of them.
+// out is small). Its tries, each a build from its selection, may select this share of
+// the grains in all (a deep pore or a grain far out can make every try fail, and the
+// whole build then costs at most 1.7 times a build from every grain), in so many tries.
 constexpr std::size_t kBandMinGrains = 256;
 constexpr double kBandMaxShare = 0.7;
+constexpr int kBandMaxAttempts = 6;
 
 // Every orientation decision of the builder (hull, segment crossings, inside a grain) is
 // exact (orient_sign): with rounded signs, which far-away edges and grains a test met,
@@ -114,12 +117,13 @@ void validate(std::span<const Vec2> wv, std::span<const u32> off, const Membrane
 }
 
 /// What a build from the boundary band knows of the whole input: the band and its depth,
-/// and the numbers of positions and grains the grids are sized for (those of the whole
-/// input, so that the cells are as fine as a whole build's).
+/// and the numbers of vertices and grains the grids are sized for, those of the whole
+/// input, so that its grids are the whole build's, cell for cell (the same bounding box:
+/// docs/membrane.md, "The boundary band").
 struct BandContext {
   const membrane_band::Band* band;
   double depth;
-  std::size_t positions, grains;
+  std::size_t vertices, grains;
 };
 
 class Builder {
@@ -139,6 +143,10 @@ class Builder {
     return output();
   }
 
+  /// After a build from the band that looked outside it: the depth that would have held
+  /// the query that did.
+  double needed_depth() const { return needed_depth_; }
+
  private:
   std::span<const Vec2> wv_;
   std::span<const u32> off_;
@@ -146,6 +154,7 @@ class Builder {
   double cell_scale_;
   std::optional<BandContext> band_;
   bool inside_band_ = true;  // every query of a build from the band stayed inside it
+  double needed_depth_ = 0.0;
   // The builder indexes every vertex of the sample, and its first build is the peak of a
   // run's memory (docs/performance.md, "Memory"), so per vertex it keeps its place in
   // the sorted order and a cell entry only (4 bytes each): a unique position is named by
@@ -225,7 +234,9 @@ class Builder {
     const double w = xmax - xmin, hgt = ymax - ymin;
     const double ext = std::max(w, hgt);
     diag_ = std::hypot(w, hgt);
-    const double n = static_cast<double>(band_ ? band_->positions : m_);
+    // Sized by the vertices, not the distinct positions, which a build from the band
+    // cannot know of the whole input.
+    const double n = static_cast<double>(band_ ? band_->vertices : wv_.size());
     double h = std::sqrt(std::max(w * hgt, 1e-6 * ext * ext) / n) * 2.0 * cell_scale_;
     if (!(h > 0.0)) h = 1.0;
     h = std::max(h, ext / 4096.0);
@@ -461,7 +472,11 @@ class Builder {
     const Vec2 along = (to - from) / norm(to - from) * m;
     const Vec2 lo = nrm * -m, hi = nrm * (reached + m);
     const Vec2 corners[4] = {from - along + lo, to + along + lo, to + along + hi, from - along + hi};
-    if (!band_->band->holds(corners, band_->depth)) inside_band_ = false;
+    const double needed = band_->band->depth_holding(corners);
+    if (needed > band_->depth) {
+      inside_band_ = false;
+      needed_depth_ = needed;
+    }
   }
 
   bool try_refine(u32 a, u32 b, u32 c) {
@@ -550,26 +565,31 @@ Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const st
   MembraneBuildInfo& report = info ? *info : local;
   report = {};
   const std::size_t grains = offsets.size() - 1;
-  if (options.boundary_band && grains >= kBandMinGrains) {
-    if (const auto band = membrane_band::Band::around(world_vertices)) {
-      const membrane_band::GrainSizes size = membrane_band::grain_sizes(world_vertices, offsets);
-      // A band one mean grain size deep held every query at the first try on the
-      // benchmark packings and the step scenes (docs/membrane.md, "The boundary band");
-      // a deep pore or an outlier grain asks for more: double the depth until the band
-      // would be most of the input, then build from every grain.
-      // (Grains that are all points have no size to start from: built from every grain.)
-      for (double depth = size.mean; depth > 0.0; depth *= 2.0) {
-        const membrane_band::Selection sel =
-            membrane_band::select(*band, world_vertices, offsets, depth + band->margin, size.max);
-        if (static_cast<double>(sel.grains.size()) > kBandMaxShare * static_cast<double>(grains)) break;
-        ++report.band_attempts;
-        Builder b(sel.vertices, sel.offsets, options, BandContext{&*band, depth, world_vertices.size(), grains});
-        if (std::optional<Membrane> m = b.run()) {
-          for (MembraneVertex& v : m->vertices) v.grain = sel.grains[v.grain];
-          report.grains_built = sel.grains.size();
-          return std::move(*m);
-        }
+  std::optional<membrane_band::Band> band;
+  if (options.boundary_band && grains >= kBandMinGrains) band = membrane_band::Band::around(world_vertices);
+  if (band && band->useful()) {
+    const membrane_band::GrainSizes size = membrane_band::grain_sizes(world_vertices, offsets);
+    // A band one mean grain size deep held every query at the first try on the benchmark
+    // packings and the step scenes (docs/membrane.md, "The boundary band"). A deep pore
+    // asks for more: the next try is at least as deep as the query that failed needed,
+    // and at least twice as deep, until the tries have selected kBandMaxShare of the
+    // grains or are used up; then the build is from every grain. (Grains that are all
+    // points give no size to start from.)
+    double depth = size.mean;
+    std::size_t selected = 0;  // by the tries so far
+    for (int attempt = 0; attempt < kBandMaxAttempts && depth > 0.0; ++attempt) {
+      const membrane_band::Selection sel =
+          membrane_band::select(*band, world_vertices, offsets, depth + band->margin, size.max);
+      selected += sel.grains.size();
+      if (static_cast<double>(selected) > kBandMaxShare * static_cast<double>(grains)) break;
+      ++report.band_attempts;
+      Builder b(sel.vertices, sel.offsets, options, BandContext{&*band, depth, world_vertices.size(), grains});
+      if (std::optional<Membrane> m = b.run()) {
+        for (MembraneVertex& v : m->vertices) v.grain = sel.grains[v.grain];
+        report.grains_built = sel.grains.size();
+        return std::move(*m);
       }
+      depth = std::max(2.0 * depth, b.needed_depth());
     }
   }
   report.grains_built = grains;

@@ -47,7 +47,10 @@ std::optional<Band> Band::around(std::span<const Vec2> v) {
     const Vec2 a = h[k], t = h[(k + 1) % h.size()] - a;
     b.lines_.push_back({a, perp(t) / norm(t)});  // left of a CCW edge: inside
   }
-  b.margin = 1e-9 * std::hypot(best[0] + best[1], best[2] + best[3]);
+  // best: max x, -min x, max y, -min y, ...
+  b.diagonal_ = std::hypot(best[0] + best[1], best[2] + best[3]);
+  b.max_abs_ = std::max({best[0], best[1], best[2], best[3]});
+  b.margin = 1e-9 * b.diagonal_;
   return b;
 }
 
@@ -57,13 +60,14 @@ double Band::depth(Vec2 p) const {
   return d;
 }
 
-bool Band::holds(std::span<const Vec2> corners, double d) const {
+double Band::depth_holding(std::span<const Vec2> corners) const {
+  double least = std::numeric_limits<double>::infinity();
   for (const Line& l : lines_) {
-    bool all = true;
-    for (Vec2 c : corners) all = all && dot(l.n, c - l.a) <= d;
-    if (all) return true;
+    double far = -std::numeric_limits<double>::infinity();
+    for (Vec2 c : corners) far = std::max(far, dot(l.n, c - l.a));
+    least = std::min(least, far);
   }
-  return false;
+  return least;
 }
 
 GrainSizes grain_sizes(std::span<const Vec2> v, std::span<const std::uint32_t> off) {

@@ -32,16 +32,24 @@ class Band {
   /// Signed distance of p inside the nearest edge line of P (negative outside P).
   double depth(Vec2 p) const;
 
-  /// True when one edge line of P has every corner at an inner distance of at most d:
-  /// then so has every point of their convex hull, which therefore lies in the band.
-  bool holds(std::span<const Vec2> corners, double d) const;
+  /// The least depth of a band that holds the convex hull of the corners: over the edge
+  /// lines of P, the least of the corners' largest inner distance (a band of depth d
+  /// holds every point that one edge line has within d).
+  double depth_holding(std::span<const Vec2> corners) const;
 
-  /// Allowance for the rounding of the distances (1e-9 of the bounding box's diagonal,
-  /// orders of magnitude above it): enlarges what is checked and what is selected.
+  /// False when the coordinates are so large against the sample (more than 1e3 times
+  /// its bounding box's diagonal) that their rounding (an ulp of the coordinates) could
+  /// approach the margin: the band is then not used.
+  bool useful() const { return max_abs_ <= 1e3 * diagonal_; }
+
+  /// Allowance for the rounding of the distances and of the corners the builder checks
+  /// (1e-9 of the bounding box's diagonal; with useful(), over 1e3 times an ulp of the
+  /// coordinates): enlarges what is checked and what is selected.
   double margin = 0.0;
 
  private:
   std::vector<Line> lines_;
+  double diagonal_ = 0.0, max_abs_ = 0.0;
 };
 
 /// The mean and the largest diagonal of the grains' bounding boxes (a box's diagonal

@@ -405,10 +405,67 @@ TEST(Membrane, BoundaryBandBuildIsTheWholeInputsBuild) {
       used += info.band_attempts > 0 && info.grains_built < s.grains();
     }
   }
-  EXPECT_GE(used, tried - 5) << "the band was not used: the comparison shows nothing";
+  // (Some inputs, at the larger thresholds, need a band too deep to pay: built whole.)
+  EXPECT_GE(4 * used, 3 * tried) << "the band was seldom used: the comparison shows little";
 }
 
-// Where the membrane follows a channel deep into the sample, a band two grains deep
+// Random inputs for the band-against-whole comparison, built to reach every part of the
+// band's proof: grids of squares (positions shared by up to four grains) with holes and
+// slots cut in from the border (pockets many cells deep), or jittered convex polygons
+// that overlap; thresholds up to 3.1 (the lens reaching past the edge's ends), edges
+// that find no candidate, elongated samples, scales from 1e-3 to 1e3 and offsets up to
+// 50 sample sizes.
+Sample band_case(std::uint64_t seed, double& theta) {
+  SplitMix64 rng(seed);
+  const bool strip = rng.uniform() < 0.2;
+  const int nx = strip ? 100 + static_cast<int>(rng.next() % 200) : 16 + static_cast<int>(rng.next() % 30);
+  const int ny = strip ? 3 + static_cast<int>(rng.next() % 3) : 16 + static_cast<int>(rng.next() % 30);
+  const double d = std::pow(10.0, 3.0 * static_cast<double>(rng.next() % 3) - 3.0);
+  const Vec2 origin = rng.uniform(-50.0, 50.0) * d * nx * Vec2(1.0, rng.uniform(-1.0, 1.0));
+  theta = rng.uniform() < 0.3 ? rng.uniform(2.9, 3.1) : rng.uniform(0.0, 3.0);
+  if (rng.uniform() < 0.5)
+    return jittered(rng.next(), nx, ny, d, origin, rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.4), rng.uniform(0.4, 0.9));
+  std::set<std::pair<int, int>> missing;
+  const double holes = rng.uniform(0.0, 0.15);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      if (rng.uniform() < holes) missing.insert({i, j});
+  for (int k = static_cast<int>(rng.next() % 4); k-- > 0;) {  // slots from the left or the bottom
+    const bool left = rng.next() % 2;
+    const int width = 1 + static_cast<int>(rng.next() % 4), depth = 1 + static_cast<int>(rng.next() % (left ? nx : ny));
+    const int at = static_cast<int>(rng.next() % static_cast<std::uint64_t>(left ? ny : nx));
+    for (int a = 0; a < depth; ++a)
+      for (int b = at; b < at + width; ++b) missing.insert(left ? std::pair{a, b} : std::pair{b, a});
+  }
+  Sample s = squares(nx, ny, missing);
+  for (Vec2& v : s.v) v = origin + d * v;
+  return s;
+}
+
+// The band's build against the whole input's on many random inputs (band_case): the same
+// membrane, bit for bit. Fails when the band's check leaves out the lens's reach past the
+// edge's ends, checks less height than the search looked at, or skips the check when no
+// candidate was found.
+TEST(Membrane, BoundaryBandBuildIsTheWholeInputsBuildOnRandomInputs) {
+  int used = 0, cases = 0;
+  for (std::uint64_t seed = 1; seed <= 400; ++seed) {
+    double theta = 0.0;
+    const Sample s = band_case(seed, theta);
+    if (s.grains() < 256) continue;
+    MembraneOptions all{theta};
+    all.boundary_band = false;
+    MembraneBuildInfo info;
+    const Membrane m = build_membrane(s.v, s.off, {theta}, &info);
+    ASSERT_EQ(m.vertices, build_membrane(s.v, s.off, all).vertices) << "seed " << seed << " theta " << theta;
+    ++cases;
+    used += info.grains_built < s.grains();
+  }
+  EXPECT_GE(cases, 300);
+  // (Thresholds near pi dig deep, and the build is then from every grain.)
+  EXPECT_GE(3 * used, cases) << "the band was seldom used: the comparison shows little";
+}
+
+// Where the membrane follows a channel deep into the sample, a band one grain deep
 // does not hold the queries: the build must notice, and deepen the band or build from
 // every grain. A slot 4 cells wide and 26 deep into a 40 x 40 grid of unit squares at
 // theta_th = 2: the membrane goes down to the slot's floor. Fails when the builder does
@@ -429,6 +486,21 @@ TEST(Membrane, BoundaryBandDeepensWhereTheMembraneGoesDeep) {
   const std::vector<Vec2> p = membrane_positions(m, s.v, s.off);
   EXPECT_TRUE(std::any_of(p.begin(), p.end(), [](Vec2 q) { return q.x == 26.0 && q.y == 20.0; }));
   EXPECT_DOUBLE_EQ(area(p), 40.0 * 40.0 - 4.0 * 26.0);  // every square, and no more
+}
+
+// Far from the origin against the sample's size the rounding of the coordinates could
+// approach the band's margins (docs/membrane.md, "The boundary band", step 3): the band
+// is not used there, and the build is the whole input's.
+TEST(Membrane, BoundaryBandIsNotUsedFarFromTheOriginAgainstTheSample) {
+  for (double offset : {1e3, 1e7}) {
+    const Sample s = jittered(11, 30, 30, 1.0, {offset, -offset}, 0.1, 0.15);
+    MembraneOptions all{M_PI / 4};
+    all.boundary_band = false;
+    MembraneBuildInfo info;
+    EXPECT_EQ(build_membrane(s.v, s.off, {M_PI / 4}, &info).vertices, build_membrane(s.v, s.off, all).vertices);
+    // The sample's diagonal is ~42: 1e3 is near it, 1e7 over 1e3 diagonals away.
+    EXPECT_EQ(info.band_attempts > 0, offset < 1e4) << offset;
+  }
 }
 
 // Grains without size (all vertices of each at one point) give the band no depth to

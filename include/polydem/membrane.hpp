@@ -60,7 +60,8 @@ struct MembraneBuildInfo {
 /// non-finite coordinates, or when all vertices are collinear.
 /// Cost: O(V log V) for the hull plus roughly O(M * (L/h)) for the refinement, V the
 /// number of vertices, M the membrane size, L/h the edge length in grid cells; with the
-/// boundary band, O(V) plus the same on the band's vertices.
+/// boundary band, O(V) per try plus the same on the band's vertices, at most ~1.7 times
+/// the build from every grain when the tries fail.
 /// Call it again whenever the packing has moved (e.g. every N steps).
 Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const std::uint32_t> offsets,
                         const MembraneOptions& options = {}, MembraneBuildInfo* info = nullptr);
