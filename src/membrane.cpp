@@ -22,9 +22,10 @@ namespace {
 using u32 = std::uint32_t;
 constexpr u32 kNone = std::numeric_limits<u32>::max();
 // The boundary band is tried from this many grains on (below, the interior it leaves
-// out is small). Its tries, each a build from its selection, may select this share of
-// the grains in all (a deep pore or a grain far out can make every try fail, and the
-// whole build then costs at most 1.7 times a build from every grain), in so many tries.
+// out is small). Its tries, each a build from its selection, may together select this
+// share of the grains, and be at most this many: a deep pore or a grain far out can make
+// every try fail, and then they are paid on top of the build from every grain (measured
+// up to 2.2 times that build alone: docs/membrane.md, "The boundary band").
 constexpr std::size_t kBandMinGrains = 256;
 constexpr double kBandMaxShare = 0.7;
 constexpr int kBandMaxAttempts = 6;
@@ -162,7 +163,6 @@ class Builder {
   // vertex's grain is found in the offsets (`owner`), the membrane's links and edge
   // lists (proportional to the boundary) are maps, and the query stamps are per cell.
   std::vector<u32> order_;  // global vertex indices sorted by (x, y, index)
-  u32 m_ = 0;               // number of unique positions
   Grid grid_;
   double diag_ = 0.0;  // diagonal of the bounding box of all vertices
   std::vector<u32> cell_start_, cell_pts_;    // CSR: cell -> unique positions (ascending)
@@ -208,8 +208,6 @@ class Builder {
       if (a.y != b.y) return a.y < b.y;
       return p < q;
     });
-    m_ = 0;
-    for (std::size_t i = 0; i < n; ++i) m_ += head(i);
   }
 
   u32 next(u32 a) const {
@@ -567,7 +565,7 @@ Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const st
   const std::size_t grains = offsets.size() - 1;
   std::optional<membrane_band::Band> band;
   if (options.boundary_band && grains >= kBandMinGrains) band = membrane_band::Band::around(world_vertices);
-  if (band && band->useful()) {
+  if (band && band->precise_enough()) {
     const membrane_band::GrainSizes size = membrane_band::grain_sizes(world_vertices, offsets);
     // A band one mean grain size deep held every query at the first try on the benchmark
     // packings and the step scenes (docs/membrane.md, "The boundary band"). A deep pore

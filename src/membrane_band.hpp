@@ -40,10 +40,10 @@ class Band {
   /// False when the coordinates are so large against the sample (more than 1e3 times
   /// its bounding box's diagonal) that their rounding (an ulp of the coordinates) could
   /// approach the margin: the band is then not used.
-  bool useful() const { return max_abs_ <= 1e3 * diagonal_; }
+  bool precise_enough() const { return max_abs_ <= 1e3 * diagonal_; }
 
   /// Allowance for the rounding of the distances and of the corners the builder checks
-  /// (1e-9 of the bounding box's diagonal; with useful(), over 1e3 times an ulp of the
+  /// (1e-9 of the bounding box's diagonal; with precise_enough(), over 1e3 times an ulp of the
   /// coordinates): enlarges what is checked and what is selected.
   double margin = 0.0;
 

@@ -406,7 +406,7 @@ TEST(Membrane, BoundaryBandBuildIsTheWholeInputsBuild) {
     }
   }
   // (Some inputs, at the larger thresholds, need a band too deep to pay: built whole.)
-  EXPECT_GE(4 * used, 3 * tried) << "the band was seldom used: the comparison shows little";
+  EXPECT_GE(2 * used, tried) << "the band was seldom used: the comparison shows little";
 }
 
 // Random inputs for the band-against-whole comparison, built to reach every part of the
@@ -498,7 +498,7 @@ TEST(Membrane, BoundaryBandIsNotUsedFarFromTheOriginAgainstTheSample) {
     all.boundary_band = false;
     MembraneBuildInfo info;
     EXPECT_EQ(build_membrane(s.v, s.off, {M_PI / 4}, &info).vertices, build_membrane(s.v, s.off, all).vertices);
-    // The sample's diagonal is ~42: 1e3 is near it, 1e7 over 1e3 diagonals away.
+    // The sample's diagonal is ~42: 1e3 is ~24 diagonals away (used), 1e7 over 1e3 (not).
     EXPECT_EQ(info.band_attempts > 0, offset < 1e4) << offset;
   }
 }

@@ -35,8 +35,9 @@ struct MembraneOptions {
   double theta_th = M_PI / 4.0;
   /// Size of the builder's search-grid cells relative to the default, in [0.25, 16]. A
   /// tuning knob only: the membrane does not depend on it (its orientation tests are
-  /// exact, docs/membrane.md, "Exact predicates"); smaller cells cost memory, larger
-  /// ones time.
+  /// exact, docs/membrane.md, "Exact predicates"), except at coordinates so large that
+  /// an ulp nears the grains' size (docs/membrane.md, "Speed"); smaller cells cost
+  /// memory, larger ones time.
   double cell_scale = 1.0;
   /// Build from the grains near the boundary only, when the sample is large enough for
   /// it to pay (docs/membrane.md, "The boundary band"). The membrane is the same as
@@ -60,8 +61,8 @@ struct MembraneBuildInfo {
 /// non-finite coordinates, or when all vertices are collinear.
 /// Cost: O(V log V) for the hull plus roughly O(M * (L/h)) for the refinement, V the
 /// number of vertices, M the membrane size, L/h the edge length in grid cells; with the
-/// boundary band, O(V) per try plus the same on the band's vertices, at most ~1.7 times
-/// the build from every grain when the tries fail.
+/// boundary band, O(V) per try plus the same on the band's vertices (when every try
+/// fails, the build from every grain on top: measured up to 2.2 times that build alone).
 /// Call it again whenever the packing has moved (e.g. every N steps).
 Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const std::uint32_t> offsets,
                         const MembraneOptions& options = {}, MembraneBuildInfo* info = nullptr);
