@@ -17,11 +17,20 @@ namespace {
 
 typedef double D2 __attribute__((vector_size(16)));
 
+std::size_t g_region_grains = 0;  // 0: ContactSchedule::kRegionGrains
+
 }  // namespace
+
+namespace detail {
+void set_damping_region_grains(std::size_t grains) { g_region_grains = grains; }
+std::size_t damping_region_grains() { return g_region_grains == 0 ? ContactSchedule::kRegionGrains : g_region_grains; }
+}  // namespace detail
 
 void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t n = g.size();
-  if (n == grains_ && pairs.revision() == revision_ && pairs.size() == pair_count_ && motion_ == g.motion) return;
+  if (n == grains_ && pairs.revision() == revision_ && pairs.size() == pair_count_ && motion_ == g.motion &&
+      detail::damping_region_grains() == region_grains_)
+    return;
   grains_ = n;
   revision_ = pairs.revision();
   pair_count_ = pairs.size();
@@ -48,50 +57,123 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   // Greedy colouring in key order: a pair takes the lowest colour not yet used at either
   // of its free grains. Grains that are not free are never written by the sweep (zero
   // inverse mass), so pairs may share them within a colour. Pairs finding no colour
-  // below kMaxColours go to the remainder, swept serially after the colours.
-  std::vector<std::uint64_t> used(n, 0);
+  // below kMaxColours go to the remainder, swept one by one after the colours.
   std::vector<std::uint8_t> colour(np);
   std::uint32_t count[kMaxColours + 1] = {};
-  for (std::size_t p = 0; p < np; ++p) {
-    const std::uint32_t i = PairList::first(keys[p]);
-    const std::uint32_t j = PairList::second(keys[p]);
-    const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
-    const std::uint64_t taken = (fi ? used[i] : 0) | (fj ? used[j] : 0);
-    unsigned c = static_cast<unsigned>(std::countr_one(taken));
-    if (c >= kMaxColours) {
-      c = kMaxColours;
-    } else {
-      if (fi) used[i] |= std::uint64_t(1) << c;
-      if (fj) used[j] |= std::uint64_t(1) << c;
+  {
+    std::vector<std::uint64_t> used(n, 0);
+    for (std::size_t p = 0; p < np; ++p) {
+      const std::uint32_t i = PairList::first(keys[p]);
+      const std::uint32_t j = PairList::second(keys[p]);
+      const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
+      const std::uint64_t taken = (fi ? used[i] : 0) | (fj ? used[j] : 0);
+      unsigned c = static_cast<unsigned>(std::countr_one(taken));
+      if (c >= kMaxColours) {
+        c = kMaxColours;
+      } else {
+        if (fi) used[i] |= std::uint64_t(1) << c;
+        if (fj) used[j] |= std::uint64_t(1) << c;
+      }
+      colour[p] = static_cast<std::uint8_t>(c);
+      ++count[c];
     }
-    colour[p] = static_cast<std::uint8_t>(c);
-    ++count[c];
   }
   unsigned ncol = 0;
   while (ncol < kMaxColours && count[ncol] > 0) ++ncol;  // first fit: colours 0..ncol-1
-  colour_start.assign(ncol + 2, 0);
-  for (unsigned c = 0; c < ncol; ++c) colour_start[c + 1] = colour_start[c] + count[c];
-  colour_start[ncol + 1] = colour_start[ncol] + count[kMaxColours];
+  colours_ = ncol;
+  // Colour c's place in the sweep; the remainder (kMaxColours) comes right after ncol-1.
+  const auto rank = [ncol](std::uint8_t c) -> unsigned { return c == kMaxColours ? ncol : c; };
+
+  // The colour order: colour by colour, ascending pair index within each.
   order.resize(np);
   {
-    std::vector<std::uint32_t> fill(colour_start.begin(), colour_start.end() - 1);
-    for (std::size_t p = 0; p < np; ++p) {
-      const unsigned c = colour[p] == kMaxColours ? ncol : colour[p];
-      order[fill[c]++] = static_cast<std::uint32_t>(p);
+    std::vector<std::uint32_t> fill(ncol + 2, 0);
+    for (unsigned c = 0; c < ncol; ++c) fill[c + 1] = count[c];
+    fill[ncol + 1] = count[kMaxColours];
+    for (unsigned c = 0; c <= ncol; ++c) fill[c + 1] += fill[c];
+    for (std::size_t p = 0; p < np; ++p) order[fill[rank(colour[p])]++] = static_cast<std::uint32_t>(p);
+  }
+
+  // Each pair's stage, walking the colour order: the first region stage, from that of its
+  // latest predecessor at its free grains (last[g]) on, in whose partition its free
+  // grains are in one region; the late stage when none is. The region stages alternate
+  // between two partitions, the second shifted by half a region, so that a pair near a
+  // region's edge in one is inside a region of the other. Bits 6-7 of the pair's colour
+  // (colours use six) hold its stage.
+  region_grains_ = detail::damping_region_grains();
+  const std::size_t size = region_grains_;
+  const auto offset = [size](unsigned st) -> std::size_t { return st % 2 == 1 ? size / 2 : 0; };
+  const auto regions = [&](unsigned st) -> std::size_t { return (n + offset(st) + size - 1) / size; };
+  const auto stage_of = [&colour](std::uint32_t p) -> unsigned { return colour[p] >> 6; };
+  const auto colour_of = [&colour](std::uint32_t p) -> std::uint8_t { return colour[p] & 0x3f; };
+  {
+    std::vector<std::uint8_t> last(n, 0);
+    for (std::uint32_t p : order) {
+      const std::uint32_t i = PairList::first(keys[p]);
+      const std::uint32_t j = PairList::second(keys[p]);
+      const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
+      unsigned st = std::max(fi ? last[i] : 0, fj ? last[j] : 0);
+      if (fi && fj)
+        while (st < kLateStage && (i + offset(st)) / size != (j + offset(st)) / size) ++st;
+      if (fi) last[i] = static_cast<std::uint8_t>(st);
+      if (fj) last[j] = static_cast<std::uint8_t>(st);
+      colour[p] = static_cast<std::uint8_t>(colour[p] | (st << 6));
     }
   }
-  // Fixed blocks of at most kBlock pairs, never straddling a colour.
+  // A pair's region in its stage: that of its free grains (of its first grain when it has
+  // none: then it has no predecessors and changes nothing).
+  const auto region_of = [&](std::uint32_t p, unsigned st) -> std::size_t {
+    const std::uint32_t i = PairList::first(keys[p]);
+    const std::uint32_t j = PairList::second(keys[p]);
+    return ((g.motion[i] != Motion::Free && g.motion[j] == Motion::Free ? j : i) + offset(st)) / size;
+  };
+
+  // The sweep's order: buckets (stage, region, colour), the late stage's by colour alone,
+  // each in ascending pair index: a counting sort over the pairs in index order.
+  const std::size_t ranks = ncol + 1;
+  std::size_t base[kLateStage + 2] = {};
+  for (unsigned st = 0; st < kLateStage; ++st) base[st + 1] = base[st] + regions(st) * ranks;
+  base[kLateStage + 1] = base[kLateStage] + ranks;
+  const auto bucket = [&](std::uint32_t p) -> std::size_t {
+    const unsigned st = stage_of(p);
+    return base[st] + (st < kLateStage ? region_of(p, st) * ranks : 0) + rank(colour_of(p));
+  };
+  std::vector<std::uint32_t> start(base[kLateStage + 1] + 1, 0);
+  for (std::uint32_t p = 0; p < np; ++p) ++start[bucket(p) + 1];
+  for (std::size_t k = 0; k + 1 < start.size(); ++k) start[k + 1] += start[k];
+  late_ = start[base[kLateStage + 1]] - start[base[kLateStage]];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t p = 0; p < np; ++p) order[fill[bucket(p)]++] = p;
+  }
+
+  // Blocks of at most kBlock pairs, never straddling a bucket; the units and stages.
   block_start.clear();
   block_end.clear();
-  colour_block.assign(ncol + 2, 0);
-  for (unsigned c = 0; c <= ncol; ++c) {
-    colour_block[c] = static_cast<std::uint32_t>(block_start.size());
-    for (std::uint32_t s = colour_start[c]; s < colour_start[c + 1]; s += kBlock) {
+  block_colour.clear();
+  unit_block.assign(1, 0);
+  stage_unit.assign(1, 0);
+  const auto add_blocks = [&](std::size_t k, unsigned c) {
+    for (std::uint32_t s = start[k]; s < start[k + 1]; s += kBlock) {
       block_start.push_back(s);
-      block_end.push_back(std::min(s + kBlock, colour_start[c + 1]));
+      block_end.push_back(std::min(s + kBlock, start[k + 1]));
+      block_colour.push_back(static_cast<std::uint8_t>(c == ncol ? kMaxColours : c));
     }
+  };
+  const auto close_unit = [&] { unit_block.push_back(static_cast<std::uint32_t>(block_start.size())); };
+  const auto close_stage = [&] { stage_unit.push_back(static_cast<std::uint32_t>(unit_block.size() - 1)); };
+  for (unsigned st = 0; st < kLateStage; ++st) {  // the region stages: a unit per region
+    for (std::size_t r = 0; r < regions(st); ++r) {
+      for (unsigned c = 0; c <= ncol; ++c) add_blocks(base[st] + r * ranks + c, c);
+      close_unit();
+    }
+    close_stage();
   }
-  colour_block[ncol + 1] = static_cast<std::uint32_t>(block_start.size());
+  // The late stage: one unit, colour by colour (few pairs, or none, in a sample whose
+  // grain order is spatial: a stage per colour would cost a barrier each).
+  for (unsigned c = 0; c <= ncol; ++c) add_blocks(base[kLateStage] + c, c);
+  close_unit();
+  close_stage();
 }
 
 namespace {
@@ -134,7 +216,6 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   // a block (and of all blocks of the colour) are independent of each other.
   std::vector<double>& block_sum = sc.block_sum;
   block_sum.assign(sc.block_start.size(), 0.0);
-  const std::size_t ncol = sc.colours();
   const bool lanes = damping_lanes::available();
   const bool ahead = fetch_ahead::on(n);
   // A colour's contacts are spread over the whole sample, so in a large one most of them
@@ -158,7 +239,7 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   };
   const auto sweep = [&](std::size_t b) {
     double removed = 0.0;
-    if (lanes && b < sc.colour_block[ncol]) {
+    if (lanes && sc.block_colour[b] != ContactSchedule::kMaxColours) {
       // A colour's block: eight contacts per vector pass (damping_lanes.hpp), the same
       // bits as the loop below.
       std::uint32_t pp[8], ii[8], jj[8];
@@ -243,25 +324,28 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
     block_sum[b] = removed;
   };
 
+  const auto unit = [&](std::size_t u) {
+    for (std::size_t b = sc.unit_block[u]; b < sc.unit_block[u + 1]; ++b) sweep(b);
+  };
+  const std::size_t stages = sc.stage_unit.size() - 1;
 #ifdef POLYDEM_HAVE_OPENMP
   if (parallel) {
     const std::ptrdiff_t nn = static_cast<std::ptrdiff_t>(n);
-    // Each colour's blocks with tail stealing (tail_stealing.hpp): every thread its static
-    // range, then the others' leftovers; the colours stay one after another.
-    sc.stealing.assign(ncol, omp_get_max_threads(), [&sc](std::size_t c) {
-      return std::pair<std::uint64_t, std::uint64_t>{sc.colour_block[c], sc.colour_block[c + 1]};
+    // Each stage's units with tail stealing (tail_stealing.hpp): every thread its static
+    // range, then the others' leftovers; the stages one after another.
+    sc.stealing.assign(stages, omp_get_max_threads(), [&sc](std::size_t st) {
+      return std::pair<std::uint64_t, std::uint64_t>{sc.stage_unit[st], sc.stage_unit[st + 1]};
     });
 #pragma omp parallel
     {
 #pragma omp for schedule(static)
       for (std::ptrdiff_t i = 0; i < nn; ++i) gather(static_cast<std::size_t>(i));
       const int t = omp_get_thread_num();
-      for (std::size_t c = 0; c < ncol; ++c) {
-        sc.stealing.run(c, t, sweep);
+      for (std::size_t st = 0; st < stages; ++st) {
+        if (sc.unit_block[sc.stage_unit[st]] == sc.unit_block[sc.stage_unit[st + 1]]) continue;  // no pairs
+        sc.stealing.run(st, t, unit);
 #pragma omp barrier
       }
-#pragma omp single
-      for (std::size_t b = sc.colour_block[ncol]; b < sc.colour_block[ncol + 1]; ++b) sweep(b);
 #pragma omp for schedule(static) nowait  // the region's end is the barrier after the scatter
       for (std::ptrdiff_t i = 0; i < nn; ++i) scatter(static_cast<std::size_t>(i));
     }
@@ -269,6 +353,7 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
 #endif
   {
     (void)parallel;
+    (void)stages;
     for (std::size_t i = 0; i < n; ++i) gather(i);
     for (std::size_t b = 0; b < sc.block_start.size(); ++b) sweep(b);
     for (std::size_t i = 0; i < n; ++i) scatter(i);

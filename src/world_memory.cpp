@@ -19,7 +19,8 @@ std::vector<MemoryItem> World::memory_breakdown() const {
   const Grains& g = grains;
   const ContactSchedule& s = schedule_;
   return {
-      {"grains.vertices (body + world + offsets)", bytes(g.body_vertices) + bytes(g.world_vertices) + bytes(g.vert_offset)},
+      {"grains.vertices (body + world + offsets)",
+       bytes(g.body_vertices) + bytes(g.world_vertices) + bytes(g.vert_offset)},
       {"grains.properties (area, mass, inertia, radius, material, motion)",
        bytes(g.area) + bytes(g.mass) + bytes(g.inertia) + bytes(g.radius) + bytes(g.material) + bytes(g.motion)},
       {"grains.gear (lin + ang)", bytes(g.lin) + bytes(g.ang)},
@@ -28,9 +29,10 @@ std::vector<MemoryItem> World::memory_breakdown() const {
       {"pairs.history", bytes(pairs.history)},
       {"pairs.force + point + normal", bytes(pairs.force) + bytes(pairs.point) + bytes(pairs.normal)},
       {"broadphase (reference positions)", bytes(broadphase.ref_position) + bytes(broadphase.ref_angle)},
-      {"schedule (colour order, blocks, incident lists)",
-       bytes(s.order) + bytes(s.colour_start) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.colour_block) +
-           bytes(s.incident) + bytes(s.incident_start) + bytes(s.block_sum) + s.change_detector_bytes()},
+      {"schedule (sweep order, blocks, incident lists)",
+       bytes(s.order) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.block_colour) + bytes(s.unit_block) +
+           bytes(s.stage_unit) + bytes(s.incident) + bytes(s.incident_start) + bytes(s.block_sum) +
+           s.change_detector_bytes()},
       {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
       {"work books (and the step's rates)",
        bytes(step_.vec) + bytes(start_position_) + bytes(step_.rot) + bytes(start_angle_)},

@@ -159,51 +159,226 @@ std::uint64_t viscous_hash(const World& w) {
 
 }  // namespace
 
-TEST(Damping, ColoursShareNoFreeGrainAndCoverEveryPair) {
+namespace {
+
+// Sets the region size of the damping sweep's schedules for a scope (0: the default).
+struct RegionGrains {
+  explicit RegionGrains(std::size_t n) { detail::set_damping_region_grains(n); }
+  ~RegionGrains() { detail::set_damping_region_grains(0); }
+  RegionGrains(const RegionGrains&) = delete;
+  RegionGrains& operator=(const RegionGrains&) = delete;
+};
+
+// The colour order of damping.hpp, computed here from its definition: a greedy colouring
+// in key order (the lowest colour not yet used at a free grain of the pair; from 63 on,
+// the remainder), then colour by colour, ascending pair index within each.
+struct ColourOrder {
+  std::vector<unsigned> colour;
+  std::vector<std::uint32_t> order;
+};
+ColourOrder colour_order(const PairList& pairs, const Grains& g) {
+  const std::size_t np = pairs.size();
+  ColourOrder co;
+  co.colour.resize(np);
+  std::vector<std::vector<bool>> used(g.size(), std::vector<bool>(64, false));
+  for (std::size_t p = 0; p < np; ++p) {
+    const std::uint32_t i = PairList::first(pairs.key(p)), j = PairList::second(pairs.key(p));
+    const bool fi = g.motion[i] == Motion::Free, fj = g.motion[j] == Motion::Free;
+    unsigned c = 0;
+    while (c < 63 && ((fi && used[i][c]) || (fj && used[j][c]))) ++c;
+    if (c < 63) {
+      if (fi) used[i][c] = true;
+      if (fj) used[j][c] = true;
+    }
+    co.colour[p] = c;
+  }
+  co.order.resize(np);
+  for (std::size_t p = 0; p < np; ++p) co.order[p] = static_cast<std::uint32_t>(p);
+  std::stable_sort(co.order.begin(), co.order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return co.colour[a] < co.colour[b]; });
+  return co;
+}
+
+// Per free grain, its pairs in the order given.
+std::vector<std::vector<std::uint32_t>> sequences(const std::vector<std::uint32_t>& order, const PairList& pairs,
+                                                  const Grains& g) {
+  std::vector<std::vector<std::uint32_t>> seq(g.size());
+  for (std::uint32_t p : order)
+    for (std::uint32_t k : {PairList::first(pairs.key(p)), PairList::second(pairs.key(p))})
+      if (g.motion[k] == Motion::Free) seq[k].push_back(p);
+  return seq;
+}
+
+}  // namespace
+
+// The sweep's order (damping.hpp, "Regions") must be a valid reordering of the colour
+// order: every pair once; blocks of one colour whose pairs share no free grain (they run
+// on vector lanes); units of one stage that share no free grain (they run on the threads
+// in any order); and at every free grain the sequence of its pairs of the colour order,
+// which makes the sweep's result that of the colour order. Regions of 64 and 160 grains
+// in a 40 x 40 packing put pairs in every stage, the late one included.
+TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
   World w = dense_world();
-  ContactSchedule sc;
-  sc.update(w.pairs, w.grains);
-  ASSERT_GT(sc.colours(), 1u);
-  EXPECT_EQ(sc.order.size(), w.pairs.size());
-  std::vector<int> seen(w.pairs.size(), 0);
-  for (std::size_t c = 0; c < sc.colours(); ++c) {
-    std::vector<int> owner(w.grains.size(), 0);
-    for (std::uint32_t s = sc.colour_start[c]; s < sc.colour_start[c + 1]; ++s) {
-      const std::uint32_t p = sc.order[s];
-      ++seen[p];
-      if (s > sc.colour_start[c]) {
-        EXPECT_LT(sc.order[s - 1], p) << "key order within a colour";
-      }
-      for (std::uint32_t k : {PairList::first(w.pairs.key(p)), PairList::second(w.pairs.key(p))})
-        if (w.grains.motion[k] == Motion::Free) {
-          EXPECT_EQ(owner[k]++, 0) << "colour " << c << " grain " << k;
+  const PairList& pairs = w.pairs;
+  const Grains& g = w.grains;
+  const std::size_t np = pairs.size();
+  const ColourOrder co = colour_order(pairs, g);
+  const auto expected = sequences(co.order, pairs, g);
+  const auto free_grains = [&](std::uint32_t p) {
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t k : {PairList::first(pairs.key(p)), PairList::second(pairs.key(p))})
+      if (g.motion[k] == Motion::Free) out.push_back(k);
+    return out;
+  };
+  for (std::size_t region : {std::size_t(0), std::size_t(64), std::size_t(160)}) {
+    SCOPED_TRACE("region grains " + std::to_string(region));
+    RegionGrains guard(region);
+    ContactSchedule sc;
+    sc.update(pairs, g);
+    ASSERT_GT(sc.colours(), 1u);
+    ASSERT_EQ(sc.order.size(), np);
+    std::vector<int> seen(np, 0);
+    for (std::uint32_t p : sc.order) ++seen[p];
+    for (int v : seen) ASSERT_EQ(v, 1);
+
+    // Blocks tile the order; each is one colour, ascending, and shares no free grain
+    // unless it is the remainder's.
+    const std::size_t nb = sc.block_start.size();
+    ASSERT_EQ(sc.block_end.size(), nb);
+    ASSERT_EQ(sc.block_colour.size(), nb);
+    std::uint32_t at = 0;
+    for (std::size_t b = 0; b < nb; ++b) {
+      ASSERT_EQ(sc.block_start[b], at);
+      ASSERT_GT(sc.block_end[b], sc.block_start[b]);
+      ASSERT_LE(sc.block_end[b] - sc.block_start[b], ContactSchedule::kBlock);
+      std::vector<std::uint32_t> owner;
+      for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+        const std::uint32_t p = sc.order[s];
+        const unsigned c = co.colour[p];
+        ASSERT_EQ(c == 63 ? ContactSchedule::kMaxColours : c, sc.block_colour[b]);
+        if (s > sc.block_start[b]) {
+          ASSERT_LT(sc.order[s - 1], p);
         }
+        if (c == 63) continue;
+        for (std::uint32_t k : free_grains(p)) {
+          ASSERT_EQ(std::count(owner.begin(), owner.end(), k), 0) << "block " << b;
+          owner.push_back(k);
+        }
+      }
+      at = sc.block_end[b];
+    }
+    ASSERT_EQ(at, np);
+
+    // Units tile the blocks, stages the units; the units of a stage share no free grain.
+    ASSERT_EQ(sc.unit_block.front(), 0u);
+    ASSERT_EQ(sc.unit_block.back(), nb);
+    ASSERT_TRUE(std::is_sorted(sc.unit_block.begin(), sc.unit_block.end()));
+    ASSERT_EQ(sc.stage_unit.front(), 0u);
+    ASSERT_EQ(sc.stage_unit.back(), sc.unit_block.size() - 1);
+    ASSERT_TRUE(std::is_sorted(sc.stage_unit.begin(), sc.stage_unit.end()));
+    ASSERT_EQ(sc.stage_unit.size(), ContactSchedule::kLateStage + 2);
+    std::vector<std::size_t> stage_pairs;
+    for (std::size_t st = 0; st + 1 < sc.stage_unit.size(); ++st) {
+      std::vector<std::uint32_t> unit_of(g.size(), std::uint32_t(-1));
+      std::size_t count = 0;
+      for (std::uint32_t u = sc.stage_unit[st]; u < sc.stage_unit[st + 1]; ++u)
+        for (std::uint32_t b = sc.unit_block[u]; b < sc.unit_block[u + 1]; ++b)
+          for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s, ++count)
+            for (std::uint32_t k : free_grains(sc.order[s])) {
+              ASSERT_TRUE(unit_of[k] == std::uint32_t(-1) || unit_of[k] == u) << "stage " << st << " grain " << k;
+              unit_of[k] = u;
+            }
+      stage_pairs.push_back(count);
+    }
+    EXPECT_EQ(stage_pairs.back(), sc.late_pairs());
+
+    // At every free grain, the colour order's sequence.
+    const auto got = sequences(sc.order, pairs, g);
+    for (std::size_t k = 0; k < g.size(); ++k) ASSERT_EQ(got[k], expected[k]) << "grain " << k;
+
+    if (region == 0) {  // 1600 grains, one region: the colour order itself
+      EXPECT_EQ(sc.order, co.order);
+    } else {  // the test reaches every stage
+      EXPECT_GT(sc.stage_unit[1] - sc.stage_unit[0], 8u);
+      for (std::size_t st = 0; st < stage_pairs.size(); ++st) EXPECT_GT(stage_pairs[st], 0u) << "stage " << st;
     }
   }
-  for (std::uint32_t s = sc.colour_start[sc.colours()]; s < sc.order.size(); ++s) ++seen[sc.order[s]];
-  for (int v : seen) EXPECT_EQ(v, 1);
+
   // Per-grain gather lists: every pair appears once at each of its grains, ascending.
+  ContactSchedule sc;
+  sc.update(pairs, g);
   std::size_t total = 0;
-  for (std::size_t i = 0; i < w.grains.size(); ++i)
+  for (std::size_t i = 0; i < g.size(); ++i)
     for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
       const std::uint32_t e = sc.incident[q];
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
-      const std::uint64_t key = w.pairs.key(p);
+      const std::uint64_t key = pairs.key(p);
       EXPECT_EQ((e & ContactSchedule::kSecond) ? PairList::second(key) : PairList::first(key), i);
       if (q > sc.incident_start[i]) {
         EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
       }
       ++total;
     }
-  EXPECT_EQ(total, 2 * w.pairs.size());
+  EXPECT_EQ(total, 2 * np);
+}
+
+// The bits of the sweep in regions against those of the colour order (one region over
+// every grain), on one and two threads: the same velocities and viscous forces, bit for
+// bit. The energy removed is summed in other blocks: the same positive terms, grouped
+// otherwise, so it may differ by round-off alone (~1e-16 per term of ~5000).
+TEST(Damping, RegionsGiveTheBitsOfTheColourOrder) {
+  World w = dense_world(true);
+  w.run(10);
+  const PairTable table(w.materials());
+  const auto sweep = [&](std::size_t region, int threads, Grains& g, PairList& pl) {
+    RegionGrains guard(region);
+#ifdef POLYDEM_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    ContactSchedule sc;
+    const double removed = damp_contacts(g, pl, table, w.settings().dt, sc, threads > 1);
+    if (region == std::size_t(1) << 30) {
+      EXPECT_EQ(sc.order, colour_order(w.pairs, w.grains).order);
+    }
+    return removed;
+  };
+  Grains g0 = w.grains;
+  PairList p0 = w.pairs;
+  const double r0 = sweep(std::size_t(1) << 30, 1, g0, p0);
+  ASSERT_GT(r0, 0.0);
+  for (std::size_t region : {std::size_t(64), std::size_t(160)})
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE("region grains " + std::to_string(region) + ", threads " + std::to_string(threads));
+      Grains g1 = w.grains;
+      PairList p1 = w.pairs;
+      const double r1 = sweep(region, threads, g1, p1);
+      EXPECT_NEAR(r1 / r0, 1.0, 1e-12);
+      for (std::size_t i = 0; i < g0.size(); ++i) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.lin[i][1].x), std::bit_cast<std::uint64_t>(g1.lin[i][1].x)) << i;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.lin[i][1].y), std::bit_cast<std::uint64_t>(g1.lin[i][1].y)) << i;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(g0.ang[i][1]), std::bit_cast<std::uint64_t>(g1.ang[i][1])) << i;
+      }
+      for (std::size_t p = 0; p < p0.size(); ++p) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(p0.history[p].fn_visc),
+                  std::bit_cast<std::uint64_t>(p1.history[p].fn_visc));
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(p0.history[p].ft_visc),
+                  std::bit_cast<std::uint64_t>(p1.history[p].ft_visc));
+      }
+    }
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
 }
 
 namespace {
 
 void expect_same_orders(const ContactSchedule& a, const ContactSchedule& b, const char* what) {
   EXPECT_EQ(a.order, b.order) << what;
-  EXPECT_EQ(a.colour_start, b.colour_start) << what;
   EXPECT_EQ(a.block_start, b.block_start) << what;
+  EXPECT_EQ(a.unit_block, b.unit_block) << what;
+  EXPECT_EQ(a.stage_unit, b.stage_unit) << what;
   EXPECT_EQ(a.incident, b.incident) << what;
   EXPECT_EQ(a.incident_start, b.incident_start) << what;
 }
@@ -281,44 +456,50 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
-  // The damping sweep (colours), the accumulate stage (gather lists) and the energy sums
-  // run on the OpenMP threads here; the state, the viscous forces and the books must not
-  // change.
-  const auto run = [](int threads) {
+  // The damping sweep (its stages' units), the accumulate stage (gather lists) and the
+  // energy sums run on the OpenMP threads here; the state, the viscous forces and the
+  // books must not change. The default regions (2048 grains) hold the whole 1600-grain
+  // packing in one unit; regions of 64 grains give every stage units for both threads.
+  for (std::size_t region : {std::size_t(0), std::size_t(64)}) {
+    SCOPED_TRACE("region grains " + std::to_string(region));
+    RegionGrains guard(region);
+    const auto run = [](int threads) {
 #ifdef POLYDEM_HAVE_OPENMP
-    omp_set_num_threads(threads);
+      omp_set_num_threads(threads);
 #else
-    (void)threads;
+      (void)threads;
 #endif
-    World w = dense_world();
-    w.run(30);
-    EXPECT_GT(w.pairs.active_count(), 2000u);
-    EXPECT_GT(w.energies.dissipated_damping, 0.0);
-    const std::uint64_t visc = viscous_hash(w);
-    // The kinetic energy is a blocked sum over the grains (1600 grains: two blocks, on
-    // the threads); cross-checked against a plain sum in long double, which a lost or
-    // doubled grain or block would miss by far more than round-off.
-    long double kt = 0.0L, kr = 0.0L;
-    for (std::size_t i = 0; i < w.grains.size(); ++i) {
-      if (w.grains.motion[i] != Motion::Free) continue;
-      const Vec2 v = w.grains.velocity(i, w.settings().dt);
-      const double om = w.grains.spin(i, w.settings().dt);
-      kt += 0.5L * w.grains.mass[i] * (static_cast<long double>(v.x) * v.x + static_cast<long double>(v.y) * v.y);
-      kr += 0.5L * w.grains.inertia[i] * static_cast<long double>(om) * om;
-    }
-    EXPECT_GT(kt, 0.0L);
-    EXPECT_NEAR(w.energies.kinetic_translational / static_cast<double>(kt), 1.0, 1e-12);
-    EXPECT_NEAR(w.energies.kinetic_rotational / static_cast<double>(kr), 1.0, 1e-12);
-    return std::array<std::uint64_t, 5>{state_hash(w), visc, std::bit_cast<std::uint64_t>(w.energies.dissipated_damping),
-                                        std::bit_cast<std::uint64_t>(w.energies.kinetic_translational),
-                                        std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational)};
-  };
+      World w = dense_world();
+      w.run(30);
+      EXPECT_GT(w.pairs.active_count(), 2000u);
+      EXPECT_GT(w.energies.dissipated_damping, 0.0);
+      const std::uint64_t visc = viscous_hash(w);
+      // The kinetic energy is a blocked sum over the grains (1600 grains: two blocks, on
+      // the threads); cross-checked against a plain sum in long double, which a lost or
+      // doubled grain or block would miss by far more than round-off.
+      long double kt = 0.0L, kr = 0.0L;
+      for (std::size_t i = 0; i < w.grains.size(); ++i) {
+        if (w.grains.motion[i] != Motion::Free) continue;
+        const Vec2 v = w.grains.velocity(i, w.settings().dt);
+        const double om = w.grains.spin(i, w.settings().dt);
+        kt += 0.5L * w.grains.mass[i] * (static_cast<long double>(v.x) * v.x + static_cast<long double>(v.y) * v.y);
+        kr += 0.5L * w.grains.inertia[i] * static_cast<long double>(om) * om;
+      }
+      EXPECT_GT(kt, 0.0L);
+      EXPECT_NEAR(w.energies.kinetic_translational / static_cast<double>(kt), 1.0, 1e-12);
+      EXPECT_NEAR(w.energies.kinetic_rotational / static_cast<double>(kr), 1.0, 1e-12);
+      return std::array<std::uint64_t, 5>{state_hash(w), visc,
+                                          std::bit_cast<std::uint64_t>(w.energies.dissipated_damping),
+                                          std::bit_cast<std::uint64_t>(w.energies.kinetic_translational),
+                                          std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational)};
+    };
   const auto one = run(1);
   const auto two = run(2);
 #ifdef POLYDEM_HAVE_OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
   for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
+  }
 }
 
 TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
@@ -326,9 +507,11 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
   GTEST_SKIP() << "built without OpenMP";
 #else
   // Tail stealing (tail_stealing.hpp): one thread of two is held back at the start of each
-  // stealing loop (the contacts stage, every damping colour, the per-grain passes), so the
-  // other takes over its blocks. Whoever runs a block, the state, the viscous forces and the books must be the
-  // one-thread ones, bit for bit.
+  // stealing loop (the contacts stage, every damping stage, the per-grain passes), so the
+  // other takes over its blocks. Whoever runs a block, the state, the viscous forces and
+  // the books must be the one-thread ones, bit for bit. Regions of 64 grains give the
+  // damping stages units to take over.
+  RegionGrains guard(64);
   const auto run = [](int threads) {
     omp_set_num_threads(threads);
     World w = dense_world();

@@ -18,12 +18,22 @@
 // any x it removes kinetic energy, so the stage is unconditionally stable.
 //
 // Order (Gauss-Seidel): each impulse sees the velocities left by the previous ones.
-// The contacts are visited colour by colour (ContactSchedule): a greedy colouring of the
-// candidate pairs in key order, so that two pairs of one colour never share a grain.
-// Within a colour the impulses are independent of each other, so they can run in any
-// order and on any number of threads with the same bits; colours run in fixed order.
-// The result is deterministic and independent of threads. The boundary damping of
-// Eq. (5) is handled by the external loads' dissipate() hook in the same way.
+// The contacts are coloured (ContactSchedule): a greedy colouring of the candidate pairs
+// in key order, so that two pairs of one colour never share a free grain. The sweep's
+// result is that of the colour order (colour by colour, ascending pair index within a
+// colour), which is a function of the keys alone: deterministic and independent of threads.
+//
+// It is not run in that order, though. In a large sample every colour is spread over the
+// whole of it, so a sweep colour by colour reads every grain's state once per colour from
+// memory. A grain's velocities only depend on the impulses at its own contacts, in order;
+// any order of the sweep that keeps, at every free grain, the sequence of its contacts of
+// the colour order therefore gives the same bits (ContactSchedule, "Regions"). The pairs
+// of a region of consecutive grains are swept region by region, all colours of a region
+// at once while its grains' states are in the cache, the regions on the threads (a
+// barrier per stage of regions, not per colour); then, on one thread, the pairs that fit
+// no region, colour by colour (none in a dense Voronoi packing whose grains are numbered
+// row by row). The boundary damping of Eq. (5) is handled by the external loads'
+// dissipate() hook.
 #include <cstdint>
 #include <vector>
 
@@ -46,17 +56,44 @@ class ContactSchedule {
   /// the keys was 28 B per grain of a 1 KiB budget (docs/performance.md, "Memory").
   void update(const PairList& pairs, const Grains& g);
 
-  /// Pair indices grouped by colour, ascending within a colour; colour c < colours() is
-  /// order[colour_start[c] .. colour_start[c+1]). Segment colours() (the last) holds the
-  /// pairs that found no colour below kMaxColours; it is swept serially, after the rest.
-  /// Two pairs of one colour never share a free grain.
+  /// The sweep's order (pair indices) and its pieces. A block is at most kBlock pairs of
+  /// one colour, block b = order[block_start[b] .. block_end[b]), swept as one (its pairs
+  /// share no free grain, eight at a time on vector lanes) unless its colour is
+  /// kMaxColours: the remainder, pairs that found no colour below it, swept one by one.
+  /// A unit is a run of blocks for one thread, unit u = blocks [unit_block[u],
+  /// unit_block[u+1]); a stage is a set of units that share no free grain, stage s =
+  /// units [stage_unit[s], stage_unit[s+1]), run on the threads in any order; the stages
+  /// run one after another.
+  ///
+  /// Regions: a pair's predecessors are the pairs before it in the colour order that
+  /// share a free grain with it. Walking the colour order, each pair goes to the first
+  /// region stage, from that of its latest predecessor on, in whose partition of the
+  /// grains its free grains lie in one region. Stages 0 and 2 cut the grains into regions
+  /// of region_grains consecutive indices, stage 1 into regions shifted by half of one,
+  /// so that a pair across a cut of one stage is inside a region of the next. A region
+  /// stage has one unit per region: its pairs in colour order. A pair that fits no
+  /// region stage is late: the last stage is one unit with the late pairs in colour
+  /// order. At every free grain the sweep then keeps the sequence of its pairs in the
+  /// colour order: a pair's predecessors come before it in its own unit (the same region,
+  /// which holds the shared grain) or in an earlier stage. Hence the same bits as the
+  /// colour order, with the pairs of a region swept at once while its grains are in the
+  /// cache, and a barrier per stage instead of one per colour (docs/physics.md, "The
+  /// damping sweep's order").
   std::vector<std::uint32_t> order;
-  std::vector<std::uint32_t> colour_start;
-  /// Fixed blocks of the colour order (at most kBlock pairs, never straddling colours)
-  /// for deterministic partial sums: block b is order[block_start[b] .. block_end[b]);
-  /// the blocks of segment c are [colour_block[c], colour_block[c+1]).
   std::vector<std::uint32_t> block_start, block_end;
-  std::vector<std::uint32_t> colour_block;
+  std::vector<std::uint8_t> block_colour;
+  std::vector<std::uint32_t> unit_block;
+  std::vector<std::uint32_t> stage_unit;
+  /// Grains per region (detail::set_damping_region_grains changes it for tests). A
+  /// region's grain states (64 B each) and its pairs' data (~70 B per pair, ~3.5 pairs
+  /// per grain) fit a core's L2 cache at 2048; a dense 200 x 200 Voronoi packing has no
+  /// late pair then (1024: 2.5 %, 512: 32 %). A constant, not a setting: the energy sums'
+  /// blocks depend on it, and a restart must continue them bit for bit. Not a function of
+  /// the number of threads either, for the same reason.
+  static constexpr std::size_t kRegionGrains = 2048;
+  static constexpr unsigned kLateStage = 3;  ///< region stages 0-2, then the late pairs
+  std::size_t colours() const { return colours_; }
+  std::size_t late_pairs() const { return late_; }  ///< pairs in the last stage
   /// Per grain, its pairs in ascending index: incident[incident_start[i] ..
   /// incident_start[i+1]); bit 31 set when the grain is the pair's second grain (j).
   std::vector<std::uint32_t> incident;
@@ -64,7 +101,6 @@ class ContactSchedule {
   static constexpr std::uint32_t kSecond = 0x80000000u;
   static constexpr unsigned kMaxColours = 63;  ///< colour 63 is the serial remainder
   static constexpr std::uint32_t kBlock = 128;
-  std::size_t colours() const { return colour_start.size() < 2 ? 0 : colour_start.size() - 2; }
 
   /// Scratch of damp_contacts (not part of the orders): per grain, the Gear velocities,
   /// centre and inverse masses, one cache line each; per block, the energy removed.
@@ -83,6 +119,8 @@ class ContactSchedule {
   std::size_t pair_count_ = std::size_t(-1);  ///< with revision_: a moved-from list differs
   std::vector<Motion> motion_;
   std::size_t grains_ = std::size_t(-1);
+  std::size_t region_grains_ = 0;  ///< region size of the orders built
+  std::size_t colours_ = 0, late_ = 0;
 };
 
 /// Applies the contact damping impulses to the Gear velocities of `g` for all active
@@ -99,6 +137,11 @@ namespace detail {
 void set_damping_lanes(bool enabled);
 /// Whether damp_contacts uses the eight-lane sweep now (AVX-512F present and allowed).
 bool damping_lanes_in_use();
+/// Testing hook: the region size of schedules updated from now on (0: the default,
+/// ContactSchedule::kRegionGrains). Small regions give every stage pairs in a small
+/// sample. Not thread-safe: set it while no step runs.
+void set_damping_region_grains(std::size_t grains);
+std::size_t damping_region_grains();
 }  // namespace detail
 
 }  // namespace polydem

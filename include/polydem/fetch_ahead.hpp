@@ -2,8 +2,8 @@
 /// When the sweeps over the pairs fetch grain data ahead of use (software prefetch;
 /// docs/performance.md, "Fetching ahead at 40,000 grains"). The contacts stage and the
 /// damping sweep visit the grains in the pairs' order. In a large sample a pair's second
-/// grain lies a row of the sample away from its first, and a damping colour touches
-/// grains all over the sample, so their data miss the caches. Prefetching only moves
+/// grain lies a row of the sample away from its first, and the damping sweep meets a
+/// region's pairs colour by colour, so their data miss the caches. Prefetching only moves
 /// loads earlier: no result changes.
 #include <cstddef>
 

@@ -26,7 +26,7 @@ namespace polydem {
 
 namespace detail {
 /// Testing hook: thread `thread` of a team waits `microseconds` before its share of each
-/// tail-stealing loop of the step (the contacts stage, each damping colour, the per-grain
+/// tail-stealing loop of the step (the contacts stage, each damping stage, the per-grain
 /// passes), so that the others take over its blocks. -1 (the default): no delay. Not
 /// thread-safe: set it while no step runs.
 void set_tail_stealing_delay(int thread, int microseconds);

@@ -146,7 +146,7 @@ class World {
   std::vector<std::uint32_t> bad_overlap_;
   // The parallel loops' blocks on the threads (tail_stealing.hpp; one loop at a time).
   TailStealing stealing_;
-  // Orders derived from the pair list (damping colours, per-grain gather lists).
+  // Orders derived from the pair list (the damping sweep, per-grain gather lists).
   ContactSchedule schedule_;
   // Work books: the state at the step's start.
   std::vector<Vec2> start_position_;
