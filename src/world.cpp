@@ -284,6 +284,15 @@ void World::contacts_stage() {
   const double frac = settings_.max_overlap_fraction;
   if (record_contacts) records.assign(np, ContactRecord{});
   const bool ahead = fetch_ahead::on(grains.size());
+  // On one thread the pairs run in key order, which is the order in which each grain sums
+  // its contacts (accumulate_stage): the forces are added here, while the pair is at hand,
+  // instead of in a second pass over every pair. (A team of one runs the blocks in order:
+  // tail_stealing.hpp.)
+  bool serial = !parallel();
+#ifdef POLYDEM_HAVE_OPENMP
+  serial = serial || omp_get_max_threads() == 1;
+#endif
+  contact_forces_added_ = serial;
   // x'/dt and phi'/dt of the predicted state (store_rates).
   const Vec2* const velocity = step_.vec.data();
   const double* const spin = step_.rot.data();
@@ -333,6 +342,7 @@ void World::contacts_stage() {
           pairs.force[p] = res.force;
           pairs.point[p] = ov.centroid;
           pairs.normal[p] = ov.normal;
+          if (serial) add_contact_force(i, j, res.force, ov.centroid);
           s.en += res.energy_normal;
           s.et += res.energy_tangential;
           s.fric += res.friction_loss;
@@ -375,6 +385,15 @@ void World::contacts_stage() {
   }
 }
 
+// One contact's force f (on i, at point c) added to its grains, on one thread, in key
+// order; the threads' gather (accumulate_stage) makes the same additions per grain.
+inline void World::add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c) {
+  grains.force[i] += f;
+  grains.torque[i] += cross(c - grains.position(i), f);
+  grains.force[j] -= f;
+  grains.torque[j] -= cross(c - grains.position(j), f);
+}
+
 // The per-grain steps of the passes below, inline: called once per grain in a loop.
 inline void World::open_external_books(std::size_t i) {
   // ext_force collects what acts on the packing from outside, for the work books: body
@@ -413,22 +432,11 @@ inline void World::add_kinetic(std::size_t i, double& translational, double& rot
 
 void World::accumulate_stage() {
   // Every grain sums its contacts in key order, so the forces are bit-identical for every
-  // thread count. One thread streams through the pairs in key order; threads gather per
-  // grain from its pairs in key order (ContactSchedule::incident): the same additions in
-  // the same order per grain, without two threads writing one grain.
-  const std::size_t np = pairs.size();
-  if (!parallel()) {
-    for (std::size_t p = 0; p < np; ++p) {
-      if (!pairs.active[p]) continue;
-      const std::uint32_t i = PairList::first(pairs.key(p));
-      const std::uint32_t j = PairList::second(pairs.key(p));
-      const Vec2 f = pairs.force[p];
-      const Vec2 c = pairs.point[p];
-      grains.force[i] += f;
-      grains.torque[i] += cross(c - grains.position(i), f);
-      grains.force[j] -= f;
-      grains.torque[j] -= cross(c - grains.position(j), f);
-    }
+  // thread count. One thread has added them in the contacts stage, streaming through the
+  // pairs in key order; threads gather per grain from its pairs in key order
+  // (ContactSchedule::incident): the same additions in the same order per grain, without
+  // two threads writing one grain.
+  if (contact_forces_added_) {  // by the contacts stage, on one thread (add_contact_force)
     for (std::size_t i = 0; i < grains.size(); ++i) open_external_books(i);
     return;
   }

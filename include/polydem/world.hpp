@@ -127,6 +127,7 @@ class World {
   void contacts_stage();
   void accumulate_stage();
   void open_external_books(std::size_t i);
+  void add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c);
   void external_stage();
   void close_external_books(std::size_t i);
   void correct();
@@ -144,6 +145,9 @@ class World {
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
+  // Whether this step's contacts stage added the contact forces to the grains (on one
+  // thread: add_contact_force), so that the accumulate stage has not to.
+  bool contact_forces_added_ = false;
   // The parallel loops' blocks on the threads (tail_stealing.hpp; one loop at a time).
   TailStealing stealing_;
   // Orders derived from the pair list (the damping sweep, per-grain gather lists).
