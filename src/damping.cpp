@@ -218,8 +218,10 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   block_sum.assign(sc.block_start.size(), 0.0);
   const bool lanes = damping_lanes::available();
   const bool ahead = fetch_ahead::on(n);
-  // A colour's contacts are spread over the whole sample, so in a large one most of them
-  // miss the caches. Fetch ahead of contact s of the sweep: the data of the pair
+  // A region's first colour meets its pairs and grains in memory, and its colours visit
+  // the pairs' data with strides (a colour's pairs are ~1 in 13 of the region's); in a
+  // large sample this still pays (40,000 grains: ~165 -> ~120 ns/grain per sweep, one
+  // thread, 2026-12-14). Fetch ahead of contact s of the sweep: the data of the pair
   // kPrefetch contacts on, and that pair's grain states (found through its key, which is
   // fetched 2 kPrefetch contacts on). Only loads move earlier; no result changes.
   // Always inlined: as a function of its own GCC finds it free of side effects and drops
