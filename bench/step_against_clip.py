@@ -58,8 +58,12 @@ def main():
         runs.append(out)
         got = {}
         for b in out["benchmarks"]:
+            if "error_message" in b:
+                sys.exit(f"step_against_clip: {b['name']}: {b['error_message']}")
+            # Wall time for both: BM_Step reports real time; the clip's counter is per CPU
+            # second, so it is scaled by real/CPU time (a host that steals time slows both).
             if b["name"] == CLIP:
-                got[CLIP] = b["time_per_pair"] * 1e9  # ns per pair
+                got[CLIP] = b["time_per_pair"] * 1e9 * b["real_time"] / b["cpu_time"]  # ns per pair
             for s in sides:
                 if b["name"].startswith(f"BM_Step/{s}/1/"):
                     got[s] = 1e9 / b["items_per_second"]  # ns per particle-step
@@ -91,7 +95,7 @@ def main():
               f"{med:.2f}; {min(ratios):.2f}-{max(ratios):.2f} | <= {target:.2f} | "
               f"{1e3 / (med * ISSUE_CLIP_NS):.2f} M/s | {'yes' if met else 'no'} |")
     print("all targets met" if ok else "not every target met")
-    return 0
+    return 0  # a measurement, not a check: the verdict is in the table
 
 
 if __name__ == "__main__":

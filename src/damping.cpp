@@ -104,6 +104,7 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t size = region_grains_;
   const auto offset = [size](unsigned st) -> std::size_t { return st % 2 == 1 ? size / 2 : 0; };
   const auto regions = [&](unsigned st) -> std::size_t { return (n + offset(st) + size - 1) / size; };
+  static_assert(kMaxColours < 64 && kLateStage < 4, "a pair's colour and stage share one byte");
   const auto stage_of = [&colour](std::uint32_t p) -> unsigned { return colour[p] >> 6; };
   const auto colour_of = [&colour](std::uint32_t p) -> std::uint8_t { return colour[p] & 0x3f; };
   {
@@ -169,9 +170,16 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
     }
     close_stage();
   }
-  // The late stage: one unit, colour by colour (few pairs, or none, in a sample whose
-  // grain order is spatial: a stage per colour would cost a barrier each).
-  for (unsigned c = 0; c <= ncol; ++c) add_blocks(base[kLateStage] + c, c);
+  // The late pairs: a stage per colour, a unit per block (the colour's blocks share no
+  // free grain), then the remainder as one unit. None in a dense Voronoi packing numbered
+  // row by row; empty stages cost no barrier (damp_contacts skips them).
+  for (unsigned c = 0; c < ncol; ++c) {
+    const std::size_t first = block_start.size();
+    add_blocks(base[kLateStage] + c, c);
+    for (std::size_t b = first; b < block_start.size(); ++b) unit_block.push_back(static_cast<std::uint32_t>(b + 1));
+    close_stage();
+  }
+  add_blocks(base[kLateStage] + ncol, ncol);
   close_unit();
   close_stage();
 }

@@ -288,9 +288,10 @@ void World::contacts_stage() {
   // its contacts (accumulate_stage): the forces are added here, while the pair is at hand,
   // instead of in a second pass over every pair. (A team of one runs the blocks in order:
   // tail_stealing.hpp.)
-  bool serial = !parallel();
 #ifdef POLYDEM_HAVE_OPENMP
-  serial = serial || omp_get_max_threads() == 1;
+  const bool serial = !parallel() || omp_get_max_threads() == 1;
+#else
+  const bool serial = true;
 #endif
   contact_forces_added_ = serial;
   // x'/dt and phi'/dt of the predicted state (store_rates).
@@ -377,6 +378,8 @@ void World::contacts_stage() {
   energies.dissipated_friction += total.fric;
   for (std::uint32_t p : bad_overlap_) {
     if (p == std::uint32_t(-1)) continue;
+    // The crash files show the forces the step had before its sums, whatever the threads.
+    if (contact_forces_added_) clear_forces();
     const std::uint32_t i = PairList::first(pairs.key(p));
     const std::uint32_t j = PairList::second(pairs.key(p));
     throw SimulationError("runaway overlap: depth exceeds " + std::to_string(frac) +

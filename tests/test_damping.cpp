@@ -217,10 +217,11 @@ std::vector<std::vector<std::uint32_t>> sequences(const std::vector<std::uint32_
 // in any order); and at every free grain the sequence of its pairs of the colour order,
 // which makes the sweep's result that of the colour order. Regions of 64 and 160 grains
 // in a 40 x 40 packing put pairs in every stage, the late one included.
-TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
-  World w = dense_world();
-  const PairList& pairs = w.pairs;
-  const Grains& g = w.grains;
+namespace {
+
+// Checks the sweep order of a schedule of `pairs` with regions of `region` grains against
+// the colour order (see the test below); returns the number of pairs per stage.
+std::vector<std::size_t> check_sweep_order(const PairList& pairs, const Grains& g, std::size_t region) {
   const std::size_t np = pairs.size();
   const ColourOrder co = colour_order(pairs, g);
   const auto expected = sequences(co.order, pairs, g);
@@ -230,81 +231,124 @@ TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
       if (g.motion[k] == Motion::Free) out.push_back(k);
     return out;
   };
-  for (std::size_t region : {std::size_t(0), std::size_t(64), std::size_t(160)}) {
+  RegionGrains guard(region);
+  ContactSchedule sc;
+  sc.update(pairs, g);
+  std::vector<std::size_t> stage_pairs;
+  EXPECT_EQ(sc.order.size(), np);
+  if (sc.order.size() != np) return stage_pairs;
+  std::vector<int> seen(np, 0);
+  for (std::uint32_t p : sc.order) ++seen[p];
+  for (int v : seen) EXPECT_EQ(v, 1);
+
+  // Blocks tile the order; each is one colour, ascending, and shares no free grain
+  // unless it is the remainder's.
+  const std::size_t nb = sc.block_start.size();
+  EXPECT_EQ(sc.block_end.size(), nb);
+  EXPECT_EQ(sc.block_colour.size(), nb);
+  std::uint32_t at = 0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    EXPECT_EQ(sc.block_start[b], at);
+    EXPECT_GT(sc.block_end[b], sc.block_start[b]);
+    EXPECT_LE(sc.block_end[b] - sc.block_start[b], ContactSchedule::kBlock);
+    std::vector<std::uint32_t> owner;
+    for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
+      const std::uint32_t p = sc.order[s];
+      const unsigned c = co.colour[p];
+      EXPECT_EQ(c == 63 ? ContactSchedule::kMaxColours : c, sc.block_colour[b]);
+      if (s > sc.block_start[b]) {
+        EXPECT_LT(sc.order[s - 1], p);
+      }
+      if (c == 63) continue;
+      for (std::uint32_t k : free_grains(p)) {
+        EXPECT_EQ(std::count(owner.begin(), owner.end(), k), 0) << "block " << b;
+        owner.push_back(k);
+      }
+    }
+    at = sc.block_end[b];
+  }
+  EXPECT_EQ(at, np);
+
+  // Units tile the blocks, stages the units; the units of a stage share no free grain.
+  EXPECT_EQ(sc.unit_block.front(), 0u);
+  EXPECT_EQ(sc.unit_block.back(), nb);
+  EXPECT_TRUE(std::is_sorted(sc.unit_block.begin(), sc.unit_block.end()));
+  EXPECT_EQ(sc.stage_unit.front(), 0u);
+  EXPECT_EQ(sc.stage_unit.back(), sc.unit_block.size() - 1);
+  EXPECT_TRUE(std::is_sorted(sc.stage_unit.begin(), sc.stage_unit.end()));
+  // Three region stages, a late stage per colour and the late remainder's.
+  EXPECT_EQ(sc.stage_unit.size(), ContactSchedule::kLateStage + sc.colours() + 2);
+  for (std::size_t st = 0; st + 1 < sc.stage_unit.size(); ++st) {
+    std::vector<std::uint32_t> unit_of(g.size(), std::uint32_t(-1));
+    std::size_t count = 0;
+    for (std::uint32_t u = sc.stage_unit[st]; u < sc.stage_unit[st + 1]; ++u)
+      for (std::uint32_t b = sc.unit_block[u]; b < sc.unit_block[u + 1]; ++b)
+        for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s, ++count)
+          for (std::uint32_t k : free_grains(sc.order[s])) {
+            EXPECT_TRUE(unit_of[k] == std::uint32_t(-1) || unit_of[k] == u) << "stage " << st << " grain " << k;
+            unit_of[k] = u;
+          }
+    stage_pairs.push_back(count);
+  }
+  std::size_t late = 0;
+  for (std::size_t st = ContactSchedule::kLateStage; st < stage_pairs.size(); ++st) late += stage_pairs[st];
+  EXPECT_EQ(late, sc.late_pairs());
+
+  // At every free grain, the colour order's sequence.
+  const auto got = sequences(sc.order, pairs, g);
+  for (std::size_t k = 0; k < g.size(); ++k) EXPECT_EQ(got[k], expected[k]) << "grain " << k;
+  if (region == std::size_t(1) << 30) {
+    EXPECT_EQ(sc.order, co.order) << "one region: the colour order itself";
+  }
+  return stage_pairs;
+}
+
+}  // namespace
+
+// The sweep's order (damping.hpp, "Regions") must be a valid reordering of the colour
+// order: every pair once; blocks of one colour whose pairs share no free grain (they run
+// on vector lanes); units of one stage that share no free grain (they run on the threads
+// in any order); and at every free grain the sequence of its pairs of the colour order,
+// which makes the sweep's result that of the colour order. Regions of 64 and 160 grains
+// in a 40 x 40 packing put pairs in every region stage and late ones; a star of 70 pairs
+// at one grain gives it the remainder (colour 63) too, in region units and late.
+TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
+  World w = dense_world();
+  for (std::size_t region : {std::size_t(1) << 30, std::size_t(0), std::size_t(64), std::size_t(160)}) {
     SCOPED_TRACE("region grains " + std::to_string(region));
+    const std::vector<std::size_t> stage_pairs = check_sweep_order(w.pairs, w.grains, region);
+    ASSERT_GE(stage_pairs.size(), ContactSchedule::kLateStage + 1);
+    if (region == 64 || region == 160) {
+      for (unsigned st = 0; st < ContactSchedule::kLateStage; ++st) EXPECT_GT(stage_pairs[st], 0u) << "stage " << st;
+      std::size_t late = 0;
+      for (std::size_t st = ContactSchedule::kLateStage; st < stage_pairs.size(); ++st) late += stage_pairs[st];
+      EXPECT_GT(late, 0u);
+    }
+  }
+  // The star: a free grain c and the next 70 grains (some fixed), and a few pairs
+  // among those grains, so that remainder pairs share grains with coloured ones.
+  std::uint32_t c = 0;
+  while (w.grains.motion[c] != Motion::Free) ++c;
+  std::vector<std::uint64_t> keys;
+  for (std::uint32_t k = c + 1; k <= c + 70; ++k) keys.push_back(pair_key(c, k));
+  for (std::uint32_t k = c + 1; k + 1 <= c + 70; k += 7) keys.push_back(pair_key(k, k + 1));
+  std::sort(keys.begin(), keys.end());
+  PairList star;
+  star.replace(keys);
+  for (std::size_t region : {std::size_t(0), std::size_t(16), std::size_t(64)}) {
+    SCOPED_TRACE("star, region grains " + std::to_string(region));
+    check_sweep_order(star, w.grains, region);
     RegionGrains guard(region);
     ContactSchedule sc;
-    sc.update(pairs, g);
-    ASSERT_GT(sc.colours(), 1u);
-    ASSERT_EQ(sc.order.size(), np);
-    std::vector<int> seen(np, 0);
-    for (std::uint32_t p : sc.order) ++seen[p];
-    for (int v : seen) ASSERT_EQ(v, 1);
-
-    // Blocks tile the order; each is one colour, ascending, and shares no free grain
-    // unless it is the remainder's.
-    const std::size_t nb = sc.block_start.size();
-    ASSERT_EQ(sc.block_end.size(), nb);
-    ASSERT_EQ(sc.block_colour.size(), nb);
-    std::uint32_t at = 0;
-    for (std::size_t b = 0; b < nb; ++b) {
-      ASSERT_EQ(sc.block_start[b], at);
-      ASSERT_GT(sc.block_end[b], sc.block_start[b]);
-      ASSERT_LE(sc.block_end[b] - sc.block_start[b], ContactSchedule::kBlock);
-      std::vector<std::uint32_t> owner;
-      for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s) {
-        const std::uint32_t p = sc.order[s];
-        const unsigned c = co.colour[p];
-        ASSERT_EQ(c == 63 ? ContactSchedule::kMaxColours : c, sc.block_colour[b]);
-        if (s > sc.block_start[b]) {
-          ASSERT_LT(sc.order[s - 1], p);
-        }
-        if (c == 63) continue;
-        for (std::uint32_t k : free_grains(p)) {
-          ASSERT_EQ(std::count(owner.begin(), owner.end(), k), 0) << "block " << b;
-          owner.push_back(k);
-        }
-      }
-      at = sc.block_end[b];
-    }
-    ASSERT_EQ(at, np);
-
-    // Units tile the blocks, stages the units; the units of a stage share no free grain.
-    ASSERT_EQ(sc.unit_block.front(), 0u);
-    ASSERT_EQ(sc.unit_block.back(), nb);
-    ASSERT_TRUE(std::is_sorted(sc.unit_block.begin(), sc.unit_block.end()));
-    ASSERT_EQ(sc.stage_unit.front(), 0u);
-    ASSERT_EQ(sc.stage_unit.back(), sc.unit_block.size() - 1);
-    ASSERT_TRUE(std::is_sorted(sc.stage_unit.begin(), sc.stage_unit.end()));
-    ASSERT_EQ(sc.stage_unit.size(), ContactSchedule::kLateStage + 2);
-    std::vector<std::size_t> stage_pairs;
-    for (std::size_t st = 0; st + 1 < sc.stage_unit.size(); ++st) {
-      std::vector<std::uint32_t> unit_of(g.size(), std::uint32_t(-1));
-      std::size_t count = 0;
-      for (std::uint32_t u = sc.stage_unit[st]; u < sc.stage_unit[st + 1]; ++u)
-        for (std::uint32_t b = sc.unit_block[u]; b < sc.unit_block[u + 1]; ++b)
-          for (std::uint32_t s = sc.block_start[b]; s < sc.block_end[b]; ++s, ++count)
-            for (std::uint32_t k : free_grains(sc.order[s])) {
-              ASSERT_TRUE(unit_of[k] == std::uint32_t(-1) || unit_of[k] == u) << "stage " << st << " grain " << k;
-              unit_of[k] = u;
-            }
-      stage_pairs.push_back(count);
-    }
-    EXPECT_EQ(stage_pairs.back(), sc.late_pairs());
-
-    // At every free grain, the colour order's sequence.
-    const auto got = sequences(sc.order, pairs, g);
-    for (std::size_t k = 0; k < g.size(); ++k) ASSERT_EQ(got[k], expected[k]) << "grain " << k;
-
-    if (region == 0) {  // 1600 grains, one region: the colour order itself
-      EXPECT_EQ(sc.order, co.order);
-    } else {  // the test reaches every stage
-      EXPECT_GT(sc.stage_unit[1] - sc.stage_unit[0], 8u);
-      for (std::size_t st = 0; st < stage_pairs.size(); ++st) EXPECT_GT(stage_pairs[st], 0u) << "stage " << st;
-    }
+    sc.update(star, w.grains);
+    EXPECT_EQ(sc.colours(), 63u);
+    EXPECT_GT(std::count(sc.block_colour.begin(), sc.block_colour.end(), ContactSchedule::kMaxColours), 0);
   }
 
   // Per-grain gather lists: every pair appears once at each of its grains, ascending.
+  const PairList& pairs = w.pairs;
+  const Grains& g = w.grains;
+  const std::size_t np = pairs.size();
   ContactSchedule sc;
   sc.update(pairs, g);
   std::size_t total = 0;
@@ -377,6 +421,8 @@ namespace {
 void expect_same_orders(const ContactSchedule& a, const ContactSchedule& b, const char* what) {
   EXPECT_EQ(a.order, b.order) << what;
   EXPECT_EQ(a.block_start, b.block_start) << what;
+  EXPECT_EQ(a.block_end, b.block_end) << what;
+  EXPECT_EQ(a.block_colour, b.block_colour) << what;
   EXPECT_EQ(a.unit_block, b.unit_block) << what;
   EXPECT_EQ(a.stage_unit, b.stage_unit) << what;
   EXPECT_EQ(a.incident, b.incident) << what;

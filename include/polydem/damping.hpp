@@ -30,10 +30,9 @@
 // the colour order therefore gives the same bits (ContactSchedule, "Regions"). The pairs
 // of a region of consecutive grains are swept region by region, all colours of a region
 // at once while its grains' states are in the cache, the regions on the threads (a
-// barrier per stage of regions, not per colour); then, on one thread, the pairs that fit
-// no region, colour by colour (none in a dense Voronoi packing whose grains are numbered
-// row by row). The boundary damping of Eq. (5) is handled by the external loads'
-// dissipate() hook.
+// barrier per stage of regions, not per colour); then the pairs that fit no region,
+// colour by colour (none in a dense Voronoi packing whose grains are numbered row by row). The boundary damping of Eq.
+// (5) is handled by the external loads' dissipate() hook.
 #include <cstdint>
 #include <vector>
 
@@ -72,13 +71,12 @@ class ContactSchedule {
   /// of region_grains consecutive indices, stage 1 into regions shifted by half of one,
   /// so that a pair across a cut of one stage is inside a region of the next. A region
   /// stage has one unit per region: its pairs in colour order. A pair that fits no
-  /// region stage is late: the last stage is one unit with the late pairs in colour
-  /// order. At every free grain the sweep then keeps the sequence of its pairs in the
-  /// colour order: a pair's predecessors come before it in its own unit (the same region,
-  /// which holds the shared grain) or in an earlier stage. Hence the same bits as the
-  /// colour order, with the pairs of a region swept at once while its grains are in the
-  /// cache, and a barrier per stage instead of one per colour (docs/physics.md, "The
-  /// damping sweep's order").
+  /// region stage is late: the late pairs follow in colour order, a stage per colour (a
+  /// unit per block), then the late remainder as one unit. At every free grain the sweep then keeps the sequence of its
+  /// pairs in the colour order: a pair's predecessors come before it in its own unit (the same region, which holds the
+  /// shared grain) or in an earlier stage. Hence the same bits as the colour order, with the pairs of a region swept at
+  /// once while its grains are in the cache, and a barrier per stage that has pairs (docs/physics.md, "The damping
+  /// sweep's order").
   std::vector<std::uint32_t> order;
   std::vector<std::uint32_t> block_start, block_end;
   std::vector<std::uint8_t> block_colour;
@@ -91,9 +89,9 @@ class ContactSchedule {
   /// blocks depend on it, and a restart must continue them bit for bit. Not a function of
   /// the number of threads either, for the same reason.
   static constexpr std::size_t kRegionGrains = 2048;
-  static constexpr unsigned kLateStage = 3;  ///< region stages 0-2, then the late pairs
+  static constexpr unsigned kLateStage = 3;  ///< region stages 0-2, then the late pairs' stages
   std::size_t colours() const { return colours_; }
-  std::size_t late_pairs() const { return late_; }  ///< pairs in the last stage
+  std::size_t late_pairs() const { return late_; }  ///< pairs in the late stages
   /// Per grain, its pairs in ascending index: incident[incident_start[i] ..
   /// incident_start[i+1]); bit 31 set when the grain is the pair's second grain (j).
   std::vector<std::uint32_t> incident;
@@ -126,8 +124,8 @@ class ContactSchedule {
 /// Applies the contact damping impulses to the Gear velocities of `g` for all active
 /// pairs, stores each contact's mean viscous force (J/dt) in its history, and returns
 /// the kinetic energy removed [J/m]. `schedule` must be up to date for `pairs`
-/// (ContactSchedule::update; called here). With `parallel`, the colours' impulses run on
-/// the OpenMP threads; the result is bit-identical either way.
+/// (ContactSchedule::update; called here). With `parallel`, the units of each stage run
+/// on the OpenMP threads; the result is bit-identical either way.
 double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& schedule,
                      bool parallel = false);
 

@@ -146,7 +146,7 @@ class World {
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
   // Whether this step's contacts stage added the contact forces to the grains (on one
-  // thread: add_contact_force), so that the accumulate stage has not to.
+  // thread: add_contact_force), so that the accumulate stage need not.
   bool contact_forces_added_ = false;
   // The parallel loops' blocks on the threads (tail_stealing.hpp; one loop at a time).
   TailStealing stealing_;
