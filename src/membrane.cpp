@@ -328,22 +328,8 @@ class Builder {
   // Andrew's monotone chain on the unique positions (already sorted by x, then y);
   // collinear points are dropped here and re-inserted by the refinement (height 0).
   void hull() {
-    const u32 nv = static_cast<u32>(order_.size());
-    u32 last = 0;  // the last unique position
-    std::vector<u32> h;  // grows to the hull's size (no 2m reserve: the hull of a packing is short)
-    for (u32 i = 0; i < nv; ++i) {
-      if (!head(i)) continue;
-      last = i;
-      while (h.size() >= 2 && orient_sign(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0) h.pop_back();
-      h.push_back(i);
-    }
-    const std::size_t lower = h.size() + 1;
-    for (u32 i = last; i-- > 0;) {
-      if (!head(i)) continue;
-      while (h.size() >= lower && orient_sign(pos(h[h.size() - 2]), pos(h.back()), pos(i)) <= 0) h.pop_back();
-      h.push_back(i);
-    }
-    h.pop_back();
+    const std::vector<u32> h = monotone_chain(
+        static_cast<u32>(order_.size()), [this](u32 i) { return pos(i); }, [this](u32 i) { return head(i); });
     if (h.size() < 3) throw std::invalid_argument("build_membrane: all vertices are collinear");
     for (std::size_t k = 0; k < h.size(); ++k) {
       const u32 a = h[k], b = h[(k + 1) % h.size()];

@@ -30,21 +30,12 @@ std::optional<Band> Band::around(std::span<const Vec2> v) {
   std::sort(pts.begin(), pts.end(), [](Vec2 a, Vec2 b) { return a.x != b.x ? a.x < b.x : a.y < b.y; });
   const std::size_t n = static_cast<std::size_t>(std::unique(pts.begin(), pts.end()) - pts.begin());
   if (n < 3) return std::nullopt;
-  std::vector<Vec2> h;
-  for (std::size_t i = 0; i < n; ++i) {  // lower chain
-    while (h.size() >= 2 && orient_sign(h[h.size() - 2], h.back(), pts[i]) <= 0) h.pop_back();
-    h.push_back(pts[i]);
-  }
-  const std::size_t lower = h.size() + 1;
-  for (std::size_t i = n - 1; i-- > 0;) {  // upper chain
-    while (h.size() >= lower && orient_sign(h[h.size() - 2], h.back(), pts[i]) <= 0) h.pop_back();
-    h.push_back(pts[i]);
-  }
-  h.pop_back();  // the first point again
-  if (h.size() < 3) return std::nullopt;
+  const std::vector<std::uint32_t> hull = monotone_chain(
+      static_cast<std::uint32_t>(n), [&pts](std::uint32_t k) { return pts[k]; }, [](std::uint32_t) { return true; });
+  if (hull.size() < 3) return std::nullopt;
   Band b;
-  for (std::size_t k = 0; k < h.size(); ++k) {
-    const Vec2 a = h[k], t = h[(k + 1) % h.size()] - a;
+  for (std::size_t k = 0; k < hull.size(); ++k) {
+    const Vec2 a = pts[hull[k]], t = pts[hull[(k + 1) % hull.size()]] - a;
     b.lines_.push_back({a, perp(t) / norm(t)});  // left of a CCW edge: inside
   }
   // best: max x, -min x, max y, -min y, ...

@@ -8,6 +8,8 @@
 // orient_sign gives the sign the determinant has in exact arithmetic on the input
 // values, so such decisions are functions of the input alone.
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "polydem/vec2.hpp"
 
@@ -40,6 +42,31 @@ inline int orient_sign(Vec2 a, Vec2 b, Vec2 c) {
   if (std::abs(det) >= bound * (std::abs(l) + std::abs(r))) [[likely]]
     return (det > 0.0) - (det < 0.0);
   return detail::orient_sign_exact(a, b, c);
+}
+
+/// Andrew's monotone chain with exact orientations: the counter-clockwise convex hull of
+/// the points pos(k), k < n, with use(k), which must be distinct and sorted by x, then y.
+/// Returns their indices; collinear points are dropped, so fewer than 3 means all the
+/// points used are collinear. (The membrane's hull and its boundary band's.)
+template <class Pos, class Use>
+std::vector<std::uint32_t> monotone_chain(std::uint32_t n, Pos&& pos, Use&& use) {
+  std::vector<std::uint32_t> h;  // grows to the hull's size (the hull of a packing is short)
+  std::uint32_t last = 0;        // the last point used
+  const auto turns_left = [&](std::uint32_t k) { return orient_sign(pos(h[h.size() - 2]), pos(h.back()), pos(k)) > 0; };
+  for (std::uint32_t k = 0; k < n; ++k) {  // lower chain
+    if (!use(k)) continue;
+    last = k;
+    while (h.size() >= 2 && !turns_left(k)) h.pop_back();
+    h.push_back(k);
+  }
+  const std::size_t lower = h.size() + 1;
+  for (std::uint32_t k = last; k-- > 0;) {  // upper chain
+    if (!use(k)) continue;
+    while (h.size() >= lower && !turns_left(k)) h.pop_back();
+    h.push_back(k);
+  }
+  if (!h.empty()) h.pop_back();  // the first point again
+  return h;
 }
 
 }  // namespace polydem
