@@ -18,18 +18,21 @@ namespace {
 typedef double D2 __attribute__((vector_size(16)));
 
 std::size_t g_region_grains = 0;  // 0: ContactSchedule::kRegionGrains
+std::size_t g_segment_pairs = 0;  // 0: ContactSchedule::kSegmentPairs
 
 }  // namespace
 
 namespace detail {
 void set_damping_region_grains(std::size_t grains) { g_region_grains = grains; }
 std::size_t damping_region_grains() { return g_region_grains == 0 ? ContactSchedule::kRegionGrains : g_region_grains; }
+void set_force_segment_pairs(std::size_t pairs) { g_segment_pairs = pairs; }
+std::size_t force_segment_pairs() { return g_segment_pairs == 0 ? ContactSchedule::kSegmentPairs : g_segment_pairs; }
 }  // namespace detail
 
 void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t n = g.size();
   if (n == grains_ && pairs.revision() == revision_ && pairs.size() == pair_count_ && motion_ == g.motion &&
-      detail::damping_region_grains() == region_grains_)
+      detail::damping_region_grains() == region_grains_ && detail::force_segment_pairs() == segment_pairs_)
     return;
   grains_ = n;
   revision_ = pairs.revision();
@@ -38,19 +41,29 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::vector<std::uint64_t>& keys = pairs.keys();
   const std::size_t np = pairs.size();
 
-  // Gather lists: per grain, its pairs in ascending index (counting sort in key order).
-  incident_start.assign(n + 1, 0);
-  for (std::uint64_t k : keys) {
-    ++incident_start[PairList::first(k) + 1];
-    ++incident_start[PairList::second(k) + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) incident_start[i + 1] += incident_start[i];
-  incident.resize(incident_start[n]);
+  // The force order: each grain's first pair, then, counting sort in key order, its pairs
+  // in segments after that pair's (its late pairs).
+  segment_pairs_ = detail::force_segment_pairs();
+  first_pair.assign(n, kNoPair);
+  late_start.assign(n + 1, 0);
+  const auto is_late = [this](std::uint32_t i, std::size_t p) {
+    return first_pair[i] / segment_pairs_ != p / segment_pairs_;
+  };
+  for (std::size_t p = 0; p < np; ++p)
+    for (const std::uint32_t i : {PairList::first(keys[p]), PairList::second(keys[p])}) {
+      if (first_pair[i] == kNoPair)
+        first_pair[i] = static_cast<std::uint32_t>(p);
+      else if (is_late(i, p))
+        ++late_start[i + 1];
+    }
+  for (std::size_t i = 0; i < n; ++i) late_start[i + 1] += late_start[i];
+  late.resize(late_start[n]);
   {
-    std::vector<std::uint32_t> fill(incident_start.begin(), incident_start.end() - 1);
+    std::vector<std::uint32_t> fill(late_start.begin(), late_start.end() - 1);
     for (std::size_t p = 0; p < np; ++p) {
-      incident[fill[PairList::first(keys[p])]++] = static_cast<std::uint32_t>(p);
-      incident[fill[PairList::second(keys[p])]++] = static_cast<std::uint32_t>(p) | kSecond;
+      const std::uint32_t i = PairList::first(keys[p]), j = PairList::second(keys[p]);
+      if (is_late(i, p)) late[fill[i]++] = static_cast<std::uint32_t>(p);
+      if (is_late(j, p)) late[fill[j]++] = static_cast<std::uint32_t>(p) | kSecond;
     }
   }
 

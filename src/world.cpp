@@ -284,16 +284,26 @@ void World::contacts_stage() {
   const double frac = settings_.max_overlap_fraction;
   if (record_contacts) records.assign(np, ContactRecord{});
   const bool ahead = fetch_ahead::on(grains.size());
-  // On one thread the pairs run in key order, which is the order in which each grain sums
-  // its contacts (accumulate_stage): the forces are added here, while the pair is at hand,
-  // instead of in a second pass over every pair. (A team of one runs the blocks in order:
-  // tail_stealing.hpp.)
+  // Each grain sums its contacts' forces in key order (ContactSchedule, the force order).
+  // The forces are added here, while the pair is at hand, instead of in a second pass over
+  // every pair. On one thread the pairs run in key order: all of them. On threads, each
+  // segment of pairs runs in order on one thread, which adds the forces of the grains
+  // whose home it is; the accumulate stage adds the late pairs' after it. (A team of one
+  // runs the segments in order: tail_stealing.hpp.)
 #ifdef POLYDEM_HAVE_OPENMP
   const bool serial = !parallel() || omp_get_max_threads() == 1;
 #else
   const bool serial = true;
 #endif
-  contact_forces_added_ = serial;
+  late_forces_ = !serial;
+  if (!serial) schedule_.update(pairs, grains);
+  const std::size_t seg_pairs = serial ? np : schedule_.segment_pairs();
+  if (!serial && seg_pairs % kBlock != 0)  // the segments run whole blocks
+    throw std::logic_error("force segments of " + std::to_string(seg_pairs) + " pairs: not a multiple of " +
+                           std::to_string(kBlock));
+  const std::size_t seg_blocks = seg_pairs == 0 ? 1 : (seg_pairs + kBlock - 1) / kBlock;
+  const std::size_t ns = (nb + seg_blocks - 1) / seg_blocks;
+  const std::uint32_t* const first_pair = schedule_.first_pair.data();
   // x'/dt and phi'/dt of the predicted state (store_rates).
   const Vec2* const velocity = step_.vec.data();
   const double* const spin = step_.rot.data();
@@ -303,7 +313,8 @@ void World::contacts_stage() {
   // through the interface cost the step ~2-3 %); another law goes through the interface.
   // The same operations either way.
   const auto sweep = [&](const auto& law) {
-    for_blocks(static_cast<std::ptrdiff_t>(nb), parallel(), stealing_, [&](std::ptrdiff_t b) {
+    // Block b of the segment that starts at pair `home`.
+    const auto block = [&](std::size_t b, std::size_t home) {
       BlockSums s;
       const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
       // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical
@@ -343,7 +354,10 @@ void World::contacts_stage() {
           pairs.force[p] = res.force;
           pairs.point[p] = ov.centroid;
           pairs.normal[p] = ov.normal;
-          if (serial) add_contact_force(i, j, res.force, ov.centroid);
+          if (serial)
+            add_contact_force(i, j, res.force, ov.centroid);
+          else
+            add_home_contact_force(i, j, res.force, ov.centroid, first_pair, home);
           s.en += res.energy_normal;
           s.et += res.energy_tangential;
           s.fric += res.friction_loss;
@@ -353,6 +367,10 @@ void World::contacts_stage() {
         }
       }
       blocks_[b] = s;
+    };
+    for_blocks(static_cast<std::ptrdiff_t>(ns), parallel(), stealing_, [&](std::ptrdiff_t seg) {
+      const std::size_t b0 = static_cast<std::size_t>(seg) * seg_blocks, b1 = std::min(nb, b0 + seg_blocks);
+      for (std::size_t b = b0; b < b1; ++b) block(b, b0 * kBlock);
     });
   };
   if (const auto* paper_law = dynamic_cast<const CoulombSpringLaw*>(law_.get()))
@@ -379,7 +397,7 @@ void World::contacts_stage() {
   for (std::uint32_t p : bad_overlap_) {
     if (p == std::uint32_t(-1)) continue;
     // The crash files show the forces the step had before its sums, whatever the threads.
-    if (contact_forces_added_) clear_forces();
+    clear_forces();
     const std::uint32_t i = PairList::first(pairs.key(p));
     const std::uint32_t j = PairList::second(pairs.key(p));
     throw SimulationError("runaway overlap: depth exceeds " + std::to_string(frac) +
@@ -388,13 +406,27 @@ void World::contacts_stage() {
   }
 }
 
-// One contact's force f (on i, at point c) added to its grains, on one thread, in key
-// order; the threads' gather (accumulate_stage) makes the same additions per grain.
-inline void World::add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c) {
+// One contact's force f (on i, at point c; -f on j) added to grain i, j: on one thread, in
+// key order, to both; on threads, to those of its grains whose home segment starts at pair
+// `home` (its own segment: first_pair of ContactSchedule), the other ones' being late
+// (accumulate_stage). The same operations either way.
+inline void World::add_force_to(std::uint32_t i, Vec2 f, Vec2 c) {
   grains.force[i] += f;
   grains.torque[i] += cross(c - grains.position(i), f);
+}
+inline void World::subtract_force_from(std::uint32_t j, Vec2 f, Vec2 c) {
   grains.force[j] -= f;
   grains.torque[j] -= cross(c - grains.position(j), f);
+}
+inline void World::add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c) {
+  add_force_to(i, f, c);
+  subtract_force_from(j, f, c);
+}
+inline void World::add_home_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c,
+                                          const std::uint32_t* first_pair, std::size_t home) {
+  // (A grain's first pair is at most this one, so at or after `home` means in this segment.)
+  if (first_pair[i] >= home) add_force_to(i, f, c);
+  if (first_pair[j] >= home) subtract_force_from(j, f, c);
 }
 
 // The per-grain steps of the passes below, inline: called once per grain in a loop.
@@ -435,34 +467,25 @@ inline void World::add_kinetic(std::size_t i, double& translational, double& rot
 
 void World::accumulate_stage() {
   // Every grain sums its contacts in key order, so the forces are bit-identical for every
-  // thread count. One thread has added them in the contacts stage, streaming through the
-  // pairs in key order; threads gather per grain from its pairs in key order
-  // (ContactSchedule::incident): the same additions in the same order per grain, without
-  // two threads writing one grain.
-  if (contact_forces_added_) {  // by the contacts stage, on one thread (add_contact_force)
+  // thread count. The contacts stage has added them all on one thread, and on threads
+  // those of each grain's home segment; its late pairs follow here, in key order
+  // (ContactSchedule, the force order).
+  if (!late_forces_) {
     for (std::size_t i = 0; i < grains.size(); ++i) open_external_books(i);
     return;
   }
-  schedule_.update(pairs, grains);
   const ContactSchedule& sc = schedule_;
   for_index(static_cast<std::ptrdiff_t>(grains.size()), true, stealing_, [&](std::ptrdiff_t gi) {
-    const std::size_t i = static_cast<std::size_t>(gi);
-    const Vec2 x = grains.position(i);
-    Vec2 force = grains.force[i];
-    double torque = grains.torque[i];
-    for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
-      const std::uint32_t e = sc.incident[q];
+    const std::uint32_t i = static_cast<std::uint32_t>(gi);
+    for (std::uint32_t q = sc.late_start[i]; q < sc.late_start[i + 1]; ++q) {
+      const std::uint32_t e = sc.late[q];
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
       if (!pairs.active[p]) continue;
-      // j receives -f: adding the negated force is exactly subtracting it (IEEE), and
-      // avoids an unpredictable branch.
-      const double sign = (e & ContactSchedule::kSecond) ? -1.0 : 1.0;
-      const Vec2 f = pairs.force[p] * sign;
-      force += f;
-      torque += cross(pairs.point[p] - x, f);
+      if (e & ContactSchedule::kSecond)
+        subtract_force_from(i, pairs.force[p], pairs.point[p]);
+      else
+        add_force_to(i, pairs.force[p], pairs.point[p]);
     }
-    grains.force[i] = force;
-    grains.torque[i] = torque;
     open_external_books(i);
   });
 }

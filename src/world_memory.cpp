@@ -29,9 +29,9 @@ std::vector<MemoryItem> World::memory_breakdown() const {
       {"pairs.history", bytes(pairs.history)},
       {"pairs.force + point + normal", bytes(pairs.force) + bytes(pairs.point) + bytes(pairs.normal)},
       {"broadphase (reference positions)", bytes(broadphase.ref_position) + bytes(broadphase.ref_angle)},
-      {"schedule (sweep order, blocks, incident lists)",
+      {"schedule (sweep order, blocks, force order)",
        bytes(s.order) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.block_colour) + bytes(s.unit_block) +
-           bytes(s.stage_unit) + bytes(s.incident) + bytes(s.incident_start) + bytes(s.block_sum) +
+           bytes(s.stage_unit) + bytes(s.first_pair) + bytes(s.late) + bytes(s.late_start) + bytes(s.block_sum) +
            s.change_detector_bytes()},
       {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
       {"work books (and the step's rates)",

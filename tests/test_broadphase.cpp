@@ -80,12 +80,10 @@ TEST(Broadphase, CandidatesEqualBruteForceSerialAndThreaded) {
     }
     EXPECT_EQ(find_candidate_pairs(g, skin, false), expected) << "walls " << walls;
 #ifdef POLYDEM_HAVE_OPENMP
-    const int before = omp_get_max_threads();
     for (int threads : {2, 3, 7}) {
-      omp_set_num_threads(threads);
+      test::ThreadCount team(threads);
       EXPECT_EQ(find_candidate_pairs(g, skin, true), expected) << "walls " << walls << ", threads " << threads;
     }
-    omp_set_num_threads(before);
 #endif
   }
 }

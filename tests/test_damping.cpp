@@ -344,26 +344,54 @@ TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
     EXPECT_EQ(sc.colours(), 63u);
     EXPECT_GT(std::count(sc.block_colour.begin(), sc.block_colour.end(), ContactSchedule::kMaxColours), 0);
   }
+}
 
-  // Per-grain gather lists: every pair appears once at each of its grains, ascending.
+// The force order (ContactSchedule): at each grain, the pairs of its home segment, then
+// its late pairs, must be all its pairs in key order, each once, the home ones a prefix.
+// Against lists made here from the keys: per grain, its pairs in ascending index. Segments
+// of 256 pairs give most grains of the 40 x 40 packing late pairs; of 1 << 20, none.
+TEST(Damping, ForceOrderIsEachGrainsKeyOrder) {
+  World w = dense_world();
   const PairList& pairs = w.pairs;
-  const Grains& g = w.grains;
-  const std::size_t np = pairs.size();
-  ContactSchedule sc;
-  sc.update(pairs, g);
-  std::size_t total = 0;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    for (std::uint32_t q = sc.incident_start[i]; q < sc.incident_start[i + 1]; ++q) {
-      const std::uint32_t e = sc.incident[q];
-      const std::uint32_t p = e & ~ContactSchedule::kSecond;
-      const std::uint64_t key = pairs.key(p);
-      EXPECT_EQ((e & ContactSchedule::kSecond) ? PairList::second(key) : PairList::first(key), i);
-      if (q > sc.incident_start[i]) {
-        EXPECT_LT(sc.incident[q - 1] & ~ContactSchedule::kSecond, p);
+  const std::size_t n = w.grains.size(), np = pairs.size();
+  std::vector<std::vector<std::uint32_t>> expected(n);  // pair | kSecond, ascending
+  for (std::size_t p = 0; p < np; ++p) {
+    expected[PairList::first(pairs.key(p))].push_back(static_cast<std::uint32_t>(p));
+    expected[PairList::second(pairs.key(p))].push_back(static_cast<std::uint32_t>(p) | ContactSchedule::kSecond);
+  }
+  for (std::size_t seg : {std::size_t(256), std::size_t(0), std::size_t(1) << 20}) {
+    SCOPED_TRACE("segment pairs " + std::to_string(seg));
+    test::SegmentPairs guard(seg);
+    ContactSchedule sc;
+    sc.update(pairs, w.grains);
+    const std::size_t s = sc.segment_pairs();
+    ASSERT_EQ(sc.first_pair.size(), n);
+    ASSERT_EQ(sc.late_start.size(), n + 1);
+    std::size_t with_late = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<std::uint32_t> got;
+      if (sc.first_pair[i] != ContactSchedule::kNoPair) {
+        // The home segment's pairs of grain i, in pair order.
+        const std::size_t lo = sc.first_pair[i] / s * s, hi = std::min(np, lo + s);
+        for (std::size_t p = lo; p < hi; ++p) {
+          if (PairList::first(pairs.key(p)) == i) got.push_back(static_cast<std::uint32_t>(p));
+          if (PairList::second(pairs.key(p)) == i)
+            got.push_back(static_cast<std::uint32_t>(p) | ContactSchedule::kSecond);
+        }
+        ASSERT_FALSE(got.empty()) << i;
+        EXPECT_EQ(got.front() & ~ContactSchedule::kSecond, sc.first_pair[i]) << i;
       }
-      ++total;
+      got.insert(got.end(), sc.late.begin() + sc.late_start[i], sc.late.begin() + sc.late_start[i + 1]);
+      with_late += sc.late_start[i + 1] > sc.late_start[i];
+      ASSERT_EQ(got, expected[i]) << "grain " << i;
     }
-  EXPECT_EQ(total, 2 * np);
+    if (seg == 256) {
+      EXPECT_GT(with_late, n / 2);
+    }
+    if (seg == std::size_t(1) << 20) {
+      EXPECT_EQ(with_late, 0u);
+    }
+  }
 }
 
 // The bits of the sweep in regions against those of the colour order (one region over
@@ -376,11 +404,7 @@ TEST(Damping, RegionsGiveTheBitsOfTheColourOrder) {
   const PairTable table(w.materials());
   const auto sweep = [&](std::size_t region, int threads, Grains& g, PairList& pl) {
     RegionGrains guard(region);
-#ifdef POLYDEM_HAVE_OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    test::ThreadCount team(threads);
     ContactSchedule sc;
     const double removed = damp_contacts(g, pl, table, w.settings().dt, sc, threads > 1);
     if (region == std::size_t(1) << 30) {
@@ -411,9 +435,6 @@ TEST(Damping, RegionsGiveTheBitsOfTheColourOrder) {
                   std::bit_cast<std::uint64_t>(p1.history[p].ft_visc));
       }
     }
-#ifdef POLYDEM_HAVE_OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
 }
 
 namespace {
@@ -425,8 +446,9 @@ void expect_same_orders(const ContactSchedule& a, const ContactSchedule& b, cons
   EXPECT_EQ(a.block_colour, b.block_colour) << what;
   EXPECT_EQ(a.unit_block, b.unit_block) << what;
   EXPECT_EQ(a.stage_unit, b.stage_unit) << what;
-  EXPECT_EQ(a.incident, b.incident) << what;
-  EXPECT_EQ(a.incident_start, b.incident_start) << what;
+  EXPECT_EQ(a.first_pair, b.first_pair) << what;
+  EXPECT_EQ(a.late, b.late) << what;
+  EXPECT_EQ(a.late_start, b.late_start) << what;
 }
 
 }  // namespace
@@ -459,7 +481,7 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
   ContactSchedule sc, fresh_a, fresh_b;
   fresh_a.update(a, w.grains);
   fresh_b.update(b, w.grains);
-  ASSERT_NE(fresh_a.incident, fresh_b.incident);  // else a stale schedule would pass
+  ASSERT_NE(fresh_a.first_pair, fresh_b.first_pair);  // else a stale schedule would pass
   sc.update(a, w.grains);
   sc.update(b, w.grains);
   expect_same_orders(sc, fresh_b, "separately made list of the same size");
@@ -499,25 +521,42 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
   ASSERT_NE(fresh_g.order, fresh_b.order);
   sc.update(c, g);
   expect_same_orders(sc, fresh_g, "motion changed");
+
+  // Another segment size of the force order.
+  test::SegmentPairs guard(256);
+  ContactSchedule fresh_s;
+  fresh_s.update(c, g);
+  ASSERT_NE(fresh_s.late, fresh_g.late);
+  sc.update(c, g);
+  expect_same_orders(sc, fresh_s, "segment size changed");
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
-  // The damping sweep (its stages' units), the accumulate stage (gather lists) and the
-  // energy sums run on the OpenMP threads here; the state, the viscous forces and the
-  // books must not change. The default regions (2048 grains) hold the whole 1600-grain
-  // packing in one unit; regions of 64 grains give every stage units for both threads.
-  for (std::size_t region : {std::size_t(0), std::size_t(64)}) {
-    SCOPED_TRACE("region grains " + std::to_string(region));
+  // The damping sweep (its stages' units), the contact forces (home segments, then the
+  // late pairs in the accumulate stage) and the energy sums run on the OpenMP threads
+  // here; the state, the viscous forces and the books must not change. The default
+  // regions (2048 grains) hold the whole 1600-grain packing in one unit; regions of 64
+  // grains give every stage units for both threads. The default segments (4096 pairs)
+  // cut its ~5600 pairs in two; segments of 256 pairs give most grains late pairs.
+  for (const auto [region, segment] : {std::pair<std::size_t, std::size_t>{0, 0}, {64, 256}}) {
+    SCOPED_TRACE("region grains " + std::to_string(region) + ", segment pairs " + std::to_string(segment));
     RegionGrains guard(region);
-    const auto run = [](int threads) {
-#ifdef POLYDEM_HAVE_OPENMP
-      omp_set_num_threads(threads);
-#else
-      (void)threads;
-#endif
+    test::SegmentPairs segments(segment);
+    const auto run = [segment](int threads) {
+      test::ThreadCount team(threads);
       World w = dense_world();
       w.run(30);
       EXPECT_GT(w.pairs.active_count(), 2000u);
+      if (segment == 256) {
+        // Late pairs that are contacts of free grains: the accumulate stage's part counts.
+        ContactSchedule sc;
+        sc.update(w.pairs, w.grains);
+        std::size_t late = 0;
+        for (std::size_t i = 0; i < w.grains.size(); ++i)
+          for (std::uint32_t q = sc.late_start[i]; q < sc.late_start[i + 1]; ++q)
+            late += w.grains.motion[i] == Motion::Free && w.pairs.active[sc.late[q] & ~ContactSchedule::kSecond];
+        EXPECT_GT(late, 1000u);
+      }
       EXPECT_GT(w.energies.dissipated_damping, 0.0);
       const std::uint64_t visc = viscous_hash(w);
       // The kinetic energy is a blocked sum over the grains (1600 grains: two blocks, on
@@ -539,12 +578,9 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
                                           std::bit_cast<std::uint64_t>(w.energies.kinetic_translational),
                                           std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational)};
     };
-  const auto one = run(1);
-  const auto two = run(2);
-#ifdef POLYDEM_HAVE_OPENMP
-  omp_set_num_threads(omp_get_num_procs());
-#endif
-  for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
+    const auto one = run(1);
+    const auto two = run(2);
+    for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
   }
 }
 
@@ -556,10 +592,11 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
   // stealing loop (the contacts stage, every damping stage, the per-grain passes), so the
   // other takes over its blocks. Whoever runs a block, the state, the viscous forces and
   // the books must be the one-thread ones, bit for bit. Regions of 64 grains give the
-  // damping stages units to take over.
+  // damping stages units to take over, segments of 256 pairs the contacts stage.
   RegionGrains guard(64);
+  test::SegmentPairs segments(256);
   const auto run = [](int threads) {
-    omp_set_num_threads(threads);
+    test::ThreadCount team(threads);
     World w = dense_world();
     w.run(30);
     return std::array<std::uint64_t, 3>{state_hash(w), viscous_hash(w),
@@ -577,7 +614,6 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
     EXPECT_GT(detail::tail_stealing_stolen(), 300u);
     for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
   }
-  omp_set_num_threads(omp_get_num_procs());
 #endif
 }
 
@@ -654,19 +690,10 @@ TEST(Damping, FetchingAheadChangesNoBit) {
   // the pair and schedule arrays.)
   struct Hooks {  // restores the defaults however the test ends
     LanesRestored lanes;
-    ~Hooks() {
-      detail::reset_fetch_ahead_min_grains();
-#ifdef POLYDEM_HAVE_OPENMP
-      omp_set_num_threads(omp_get_num_procs());
-#endif
-    }
+    ~Hooks() { detail::reset_fetch_ahead_min_grains(); }
   } hooks;
   const auto run = [](std::size_t min_grains, int threads, bool lanes) {
-#ifdef POLYDEM_HAVE_OPENMP
-    omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
+    test::ThreadCount team(threads);
     detail::set_fetch_ahead_min_grains(min_grains);
     detail::set_damping_lanes(lanes);
     World w = dense_world(true);

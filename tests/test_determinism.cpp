@@ -22,11 +22,7 @@ namespace {
 // A Voronoi sample with voids falling under gravity into a fixed three-walled box:
 // contacts are born, slide and die, and the pair list is rebuilt many times.
 std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
-#ifdef POLYDEM_HAVE_OPENMP
-  omp_set_num_threads(threads);
-#else
-  (void)threads;
-#endif
+  test::ThreadCount team(threads);
   VoronoiOptions o;
   o.nx = 12;
   o.ny = 12;

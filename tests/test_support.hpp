@@ -4,6 +4,11 @@
 #include <cstdint>
 #include <vector>
 
+#ifdef POLYDEM_HAVE_OPENMP
+#include <omp.h>
+#endif
+
+#include "polydem/damping.hpp"
 #include "polydem/vec2.hpp"
 #include "polydem/world.hpp"
 
@@ -48,5 +53,38 @@ inline Material elastic_material(double kn = 1e8, double mu = 0.0) {
   m.contact.gamma_t = 0.0;
   return m;
 }
+
+/// OpenMP's thread count for a scope, restored at its end (also when an assertion leaves
+/// the test early), so that one test cannot change the threads of the next.
+class ThreadCount {
+ public:
+  explicit ThreadCount(int threads) {
+#ifdef POLYDEM_HAVE_OPENMP
+    before_ = omp_get_max_threads();
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+  }
+  ~ThreadCount() {
+#ifdef POLYDEM_HAVE_OPENMP
+    omp_set_num_threads(before_);
+#endif
+  }
+  ThreadCount(const ThreadCount&) = delete;
+  ThreadCount& operator=(const ThreadCount&) = delete;
+
+ private:
+  int before_ = 1;
+};
+
+/// The force order's segment size for a scope (detail::set_force_segment_pairs; 0: the
+/// default).
+struct SegmentPairs {
+  explicit SegmentPairs(std::size_t n) { detail::set_force_segment_pairs(n); }
+  ~SegmentPairs() { detail::set_force_segment_pairs(0); }
+  SegmentPairs(const SegmentPairs&) = delete;
+  SegmentPairs& operator=(const SegmentPairs&) = delete;
+};
 
 }  // namespace polydem::test

@@ -44,9 +44,9 @@
 namespace polydem {
 
 /// Orders derived from the candidate pair list, rebuilt only when the list changes
-/// (Verlet rebuilds): the colour order of the damping sweep and, per grain, its pairs in
-/// key order (the accumulate stage's gather list). Both are functions of the keys alone,
-/// hence of neither threads nor timing.
+/// (Verlet rebuilds): the colour order of the damping sweep and the order of the contact
+/// forces at each grain (its home segment and late pairs). Both are functions of the keys
+/// alone, hence of neither threads nor timing.
 class ContactSchedule {
  public:
   /// Rebuilds the orders if the pair keys, the number of grains or the grains' motion
@@ -92,11 +92,28 @@ class ContactSchedule {
   static constexpr unsigned kLateStage = 3;  ///< region stages 0-2, then the late pairs' stages
   std::size_t colours() const { return colours_; }
   std::size_t late_pairs() const { return late_; }  ///< pairs in the late stages
-  /// Per grain, its pairs in ascending index: incident[incident_start[i] ..
-  /// incident_start[i+1]); bit 31 set when the grain is the pair's second grain (j).
-  std::vector<std::uint32_t> incident;
-  std::vector<std::uint32_t> incident_start;
+  /// The order of the contact forces at each grain (World's contacts and accumulate
+  /// stages). Every grain sums its contacts' forces in key order, whatever the threads.
+  /// On threads, the pairs are cut into segments of segment_pairs() consecutive pairs, a
+  /// segment run in order by one thread. A grain's home is the segment of its first pair:
+  /// its contacts there are a prefix of its key order, added in the contacts stage by the
+  /// thread running the home (no other thread writes the grain); the rest, its late pairs,
+  /// are added after the stage, in key order. first_pair[i] is grain i's first pair
+  /// (kNoPair: none); its late pairs are late[late_start[i] .. late_start[i+1]),
+  /// ascending, bit 31 (kSecond) set where i is the pair's second grain (j). In a dense
+  /// packing numbered row by row only the grains of a segment's first row have late
+  /// pairs (40,000 grains: ~5 % of the contacts).
+  std::vector<std::uint32_t> first_pair;
+  std::vector<std::uint32_t> late;
+  std::vector<std::uint32_t> late_start;
   static constexpr std::uint32_t kSecond = 0x80000000u;
+  static constexpr std::uint32_t kNoPair = 0xffffffffu;
+  /// Pairs per segment (detail::set_force_segment_pairs changes it for tests). Free as far
+  /// as the results go (the sums are in key order for any segments); 4096 pairs are ~6
+  /// rows of a dense 200 x 200 packing and 35 units for the threads at 40,000 grains. A
+  /// multiple of the contacts stage's blocks (256 pairs), which it runs whole.
+  static constexpr std::size_t kSegmentPairs = 4096;
+  std::size_t segment_pairs() const { return segment_pairs_; }
   static constexpr unsigned kMaxColours = 63;  ///< colour 63 is the serial remainder
   static constexpr std::uint32_t kBlock = 128;
 
@@ -118,6 +135,7 @@ class ContactSchedule {
   std::vector<Motion> motion_;
   std::size_t grains_ = std::size_t(-1);
   std::size_t region_grains_ = 0;  ///< region size of the orders built
+  std::size_t segment_pairs_ = 0;  ///< segment size of the force order built
   std::size_t colours_ = 0, late_ = 0;
 };
 
@@ -140,6 +158,11 @@ bool damping_lanes_in_use();
 /// sample. Not thread-safe: set it while no step runs.
 void set_damping_region_grains(std::size_t grains);
 std::size_t damping_region_grains();
+/// Testing hook: the segment size of the force order of schedules updated from now on
+/// (0: ContactSchedule::kSegmentPairs; else a multiple of 256). Small segments give many
+/// grains late pairs in a small sample. Not thread-safe: set it while no step runs.
+void set_force_segment_pairs(std::size_t pairs);
+std::size_t force_segment_pairs();
 }  // namespace detail
 
 }  // namespace polydem

@@ -127,7 +127,11 @@ class World {
   void contacts_stage();
   void accumulate_stage();
   void open_external_books(std::size_t i);
+  void add_force_to(std::uint32_t i, Vec2 f, Vec2 c);
+  void subtract_force_from(std::uint32_t j, Vec2 f, Vec2 c);
   void add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c);
+  void add_home_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c, const std::uint32_t* first_pair,
+                              std::size_t home);
   void external_stage();
   void close_external_books(std::size_t i);
   void correct();
@@ -145,12 +149,12 @@ class World {
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
-  // Whether this step's contacts stage added the contact forces to the grains (on one
-  // thread: add_contact_force), so that the accumulate stage need not.
-  bool contact_forces_added_ = false;
+  // Whether this step's contacts stage left the late pairs' forces to the accumulate
+  // stage (on threads; on one thread it added them all).
+  bool late_forces_ = false;
   // The parallel loops' blocks on the threads (tail_stealing.hpp; one loop at a time).
   TailStealing stealing_;
-  // Orders derived from the pair list (the damping sweep, per-grain gather lists).
+  // Orders derived from the pair list (the damping sweep, the force order).
   ContactSchedule schedule_;
   // Work books: the state at the step's start.
   std::vector<Vec2> start_position_;
