@@ -45,6 +45,21 @@ void MembraneLoad::build(const World& w, double time, std::uint64_t step) {
   built_at_ = w.step_count;
   checked_at_ = w.step_count;
   ++rebuilds_;
+  find_carriers();
+}
+
+void MembraneLoad::find_carriers() {
+  touched_.clear();
+  for (const MembraneVertex& mv : membrane_.vertices) touched_.push_back(mv.grain);
+  std::sort(touched_.begin(), touched_.end());
+  touched_.erase(std::unique(touched_.begin(), touched_.end()), touched_.end());
+}
+
+void MembraneLoad::restore(Membrane m, std::uint64_t built_at, std::uint64_t checked_at) {
+  membrane_ = std::move(m);
+  built_at_ = built_at;
+  checked_at_ = checked_at;
+  find_carriers();
 }
 
 std::vector<std::uint32_t> isolated_grains(const World& w, double distance) {
@@ -157,10 +172,6 @@ void MembraneLoad::apply(World& w) {
 
 double MembraneLoad::dissipate(World& w) {
   Grains& g = w.grains;
-  touched_.clear();
-  for (const MembraneVertex& mv : membrane_.vertices) touched_.push_back(mv.grain);
-  std::sort(touched_.begin(), touched_.end());
-  touched_.erase(std::unique(touched_.begin(), touched_.end()), touched_.end());
   const double dt = w.dt();
   double removed = 0.0;
   for (std::uint32_t i : touched_) {

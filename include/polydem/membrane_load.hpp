@@ -69,11 +69,7 @@ class MembraneLoad final : public ExternalLoad {
   std::vector<Vec2> positions(const World& w) const;
   double area(const World& w) const;
   /// For checkpoints: restore an exact membrane and its build step.
-  void restore(Membrane m, std::uint64_t built_at, std::uint64_t checked_at) {
-    membrane_ = std::move(m);
-    built_at_ = built_at;
-    checked_at_ = checked_at;
-  }
+  void restore(Membrane m, std::uint64_t built_at, std::uint64_t checked_at);
   std::uint64_t checked_at_step() const { return checked_at_; }
 
  private:
@@ -81,6 +77,9 @@ class MembraneLoad final : public ExternalLoad {
   // predicted state of step + 1, as the World's own guards report it).
   void build(const World& w, double time, std::uint64_t step);
   void check_escape(const World& w, double time, std::uint64_t step) const;
+  // touched_ from membrane_, whenever it changes (build, restore): the boundary damping
+  // runs every step over the grains carrying the membrane, which change only with it.
+  void find_carriers();
   MembraneSettings settings_;
   Membrane membrane_;
   std::uint64_t built_at_ = 0;
@@ -88,7 +87,7 @@ class MembraneLoad final : public ExternalLoad {
   std::uint64_t rebuilds_ = 0;
   std::vector<Vec2> pos_, force_;
   std::vector<Vec2> centres_;
-  std::vector<std::uint32_t> touched_;  ///< grains carrying the membrane, sorted
+  std::vector<std::uint32_t> touched_;  ///< grains carrying the membrane, sorted, each once
 };
 
 }  // namespace polydem
