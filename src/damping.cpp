@@ -26,13 +26,13 @@ namespace detail {
 void set_damping_region_grains(std::size_t grains) { g_region_grains = grains; }
 std::size_t damping_region_grains() { return g_region_grains == 0 ? ContactSchedule::kRegionGrains : g_region_grains; }
 void set_force_segment_pairs(std::size_t pairs) { g_segment_pairs = pairs; }
-std::size_t force_segment_pairs() { return g_segment_pairs == 0 ? ContactSchedule::kSegmentPairs : g_segment_pairs; }
+std::size_t force_segment_pairs() { return g_segment_pairs; }
 }  // namespace detail
 
 void ContactSchedule::update(const PairList& pairs, const Grains& g) {
   const std::size_t n = g.size();
   if (n == grains_ && pairs.revision() == revision_ && pairs.size() == pair_count_ && motion_ == g.motion &&
-      detail::damping_region_grains() == region_grains_ && detail::force_segment_pairs() == segment_pairs_)
+      detail::damping_region_grains() == region_grains_ && detail::force_segment_pairs() == forced_segment_pairs_)
     return;
   grains_ = n;
   revision_ = pairs.revision();
@@ -43,9 +43,13 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
 
   // The force order: each grain's first pair, then, counting sort in key order, its pairs
   // in segments after that pair's (its late pairs).
-  segment_pairs_ = detail::force_segment_pairs();
+  forced_segment_pairs_ = detail::force_segment_pairs();
+  {
+    const std::size_t b = kSegmentBlock, auto_pairs = (np / 32 + b - 1) / b * b;
+    segment_pairs_ = forced_segment_pairs_ != 0 ? forced_segment_pairs_ : std::clamp(auto_pairs, b, kSegmentPairs);
+  }
   first_pair.assign(n, kNoPair);
-  late_start.assign(n + 1, 0);
+  force_late_start.assign(n + 1, 0);
   const auto is_late = [this](std::uint32_t i, std::size_t p) {
     return first_pair[i] / segment_pairs_ != p / segment_pairs_;
   };
@@ -54,16 +58,16 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
       if (first_pair[i] == kNoPair)
         first_pair[i] = static_cast<std::uint32_t>(p);
       else if (is_late(i, p))
-        ++late_start[i + 1];
+        ++force_late_start[i + 1];
     }
-  for (std::size_t i = 0; i < n; ++i) late_start[i + 1] += late_start[i];
-  late.resize(late_start[n]);
+  for (std::size_t i = 0; i < n; ++i) force_late_start[i + 1] += force_late_start[i];
+  force_late.resize(force_late_start[n]);
   {
-    std::vector<std::uint32_t> fill(late_start.begin(), late_start.end() - 1);
+    std::vector<std::uint32_t> fill(force_late_start.begin(), force_late_start.end() - 1);
     for (std::size_t p = 0; p < np; ++p) {
       const std::uint32_t i = PairList::first(keys[p]), j = PairList::second(keys[p]);
-      if (is_late(i, p)) late[fill[i]++] = static_cast<std::uint32_t>(p);
-      if (is_late(j, p)) late[fill[j]++] = static_cast<std::uint32_t>(p) | kSecond;
+      if (is_late(i, p)) force_late[fill[i]++] = static_cast<std::uint32_t>(p);
+      if (is_late(j, p)) force_late[fill[j]++] = static_cast<std::uint32_t>(p) | kSecond;
     }
   }
 

@@ -27,6 +27,7 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // number of threads, and blocks are summed in order, so every total is bit-identical
 // whatever the thread count.
 constexpr std::size_t kBlock = 256;
+static_assert(ContactSchedule::kSegmentBlock == kBlock, "the force order's segments are whole blocks");
 // Pairs whose overlaps are computed together (intersect_convex_batch) before their forces.
 constexpr std::size_t kOverlapChunk = 32;
 // Grains whose rotations the predictor forms together (sincos_block).
@@ -53,7 +54,8 @@ __attribute__((always_inline)) inline void fetch_second_grains(const Grains& g, 
   }
 }
 
-// f(b) for the blocks b < n of a stage whose blocks write only their own results: on the
+// f(b) for the blocks b < n of a stage whose blocks write only their own results (or, in
+// the contacts stage, the forces of grains no other block writes: the force order): on the
 // threads with tail stealing (tail_stealing.hpp: each thread its static range, then the
 // others' leftovers), so that a slower core does not hold up the faster one. The ranges are
 // planned before the region opens, so its only barrier is the one at its end.
@@ -477,8 +479,8 @@ void World::accumulate_stage() {
   const ContactSchedule& sc = schedule_;
   for_index(static_cast<std::ptrdiff_t>(grains.size()), true, stealing_, [&](std::ptrdiff_t gi) {
     const std::uint32_t i = static_cast<std::uint32_t>(gi);
-    for (std::uint32_t q = sc.late_start[i]; q < sc.late_start[i + 1]; ++q) {
-      const std::uint32_t e = sc.late[q];
+    for (std::uint32_t q = sc.force_late_start[i]; q < sc.force_late_start[i + 1]; ++q) {
+      const std::uint32_t e = sc.force_late[q];
       const std::uint32_t p = e & ~ContactSchedule::kSecond;
       if (!pairs.active[p]) continue;
       if (e & ContactSchedule::kSecond)

@@ -31,8 +31,8 @@ std::vector<MemoryItem> World::memory_breakdown() const {
       {"broadphase (reference positions)", bytes(broadphase.ref_position) + bytes(broadphase.ref_angle)},
       {"schedule (sweep order, blocks, force order)",
        bytes(s.order) + bytes(s.block_start) + bytes(s.block_end) + bytes(s.block_colour) + bytes(s.unit_block) +
-           bytes(s.stage_unit) + bytes(s.first_pair) + bytes(s.late) + bytes(s.late_start) + bytes(s.block_sum) +
-           s.change_detector_bytes()},
+           bytes(s.stage_unit) + bytes(s.first_pair) + bytes(s.force_late) + bytes(s.force_late_start) +
+           bytes(s.block_sum) + s.change_detector_bytes()},
       {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
       {"work books (and the step's rates)",
        bytes(step_.vec) + bytes(start_position_) + bytes(step_.rot) + bytes(start_angle_)},

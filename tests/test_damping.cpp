@@ -348,8 +348,9 @@ TEST(Damping, SweepOrderKeepsEachGrainsSequenceOfTheColourOrder) {
 
 // The force order (ContactSchedule): at each grain, the pairs of its home segment, then
 // its late pairs, must be all its pairs in key order, each once, the home ones a prefix.
-// Against lists made here from the keys: per grain, its pairs in ascending index. Segments
-// of 256 pairs give most grains of the 40 x 40 packing late pairs; of 1 << 20, none.
+// Against lists made here from the keys: per grain, its pairs in ascending index. The
+// default segments (256 pairs here) give most grains of the 40 x 40 packing late pairs;
+// 1 << 20, none.
 TEST(Damping, ForceOrderIsEachGrainsKeyOrder) {
   World w = dense_world();
   const PairList& pairs = w.pairs;
@@ -359,17 +360,18 @@ TEST(Damping, ForceOrderIsEachGrainsKeyOrder) {
     expected[PairList::first(pairs.key(p))].push_back(static_cast<std::uint32_t>(p));
     expected[PairList::second(pairs.key(p))].push_back(static_cast<std::uint32_t>(p) | ContactSchedule::kSecond);
   }
-  for (std::size_t seg : {std::size_t(256), std::size_t(0), std::size_t(1) << 20}) {
+  for (std::size_t seg : {std::size_t(512), std::size_t(0), std::size_t(1) << 20}) {
     SCOPED_TRACE("segment pairs " + std::to_string(seg));
     test::SegmentPairs guard(seg);
     ContactSchedule sc;
     sc.update(pairs, w.grains);
     const std::size_t s = sc.segment_pairs();
     ASSERT_EQ(sc.first_pair.size(), n);
-    ASSERT_EQ(sc.late_start.size(), n + 1);
+    ASSERT_EQ(sc.force_late_start.size(), n + 1);
     std::size_t with_late = 0;
     for (std::size_t i = 0; i < n; ++i) {
       std::vector<std::uint32_t> got;
+      EXPECT_EQ(sc.first_pair[i] == ContactSchedule::kNoPair, expected[i].empty()) << i;
       if (sc.first_pair[i] != ContactSchedule::kNoPair) {
         // The home segment's pairs of grain i, in pair order.
         const std::size_t lo = sc.first_pair[i] / s * s, hi = std::min(np, lo + s);
@@ -381,11 +383,13 @@ TEST(Damping, ForceOrderIsEachGrainsKeyOrder) {
         ASSERT_FALSE(got.empty()) << i;
         EXPECT_EQ(got.front() & ~ContactSchedule::kSecond, sc.first_pair[i]) << i;
       }
-      got.insert(got.end(), sc.late.begin() + sc.late_start[i], sc.late.begin() + sc.late_start[i + 1]);
-      with_late += sc.late_start[i + 1] > sc.late_start[i];
+      got.insert(got.end(), sc.force_late.begin() + sc.force_late_start[i],
+                 sc.force_late.begin() + sc.force_late_start[i + 1]);
+      with_late += sc.force_late_start[i + 1] > sc.force_late_start[i];
       ASSERT_EQ(got, expected[i]) << "grain " << i;
     }
-    if (seg == 256) {
+    if (seg == 0) {  // a 32nd of the ~5600 pairs, rounded up to 256
+      EXPECT_EQ(s, 256u);
       EXPECT_GT(with_late, n / 2);
     }
     if (seg == std::size_t(1) << 20) {
@@ -447,8 +451,8 @@ void expect_same_orders(const ContactSchedule& a, const ContactSchedule& b, cons
   EXPECT_EQ(a.unit_block, b.unit_block) << what;
   EXPECT_EQ(a.stage_unit, b.stage_unit) << what;
   EXPECT_EQ(a.first_pair, b.first_pair) << what;
-  EXPECT_EQ(a.late, b.late) << what;
-  EXPECT_EQ(a.late_start, b.late_start) << what;
+  EXPECT_EQ(a.force_late, b.force_late) << what;
+  EXPECT_EQ(a.force_late_start, b.force_late_start) << what;
 }
 
 }  // namespace
@@ -522,11 +526,11 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
   sc.update(c, g);
   expect_same_orders(sc, fresh_g, "motion changed");
 
-  // Another segment size of the force order.
-  test::SegmentPairs guard(256);
+  // Another segment size of the force order (the default here: 256).
+  test::SegmentPairs guard(512);
   ContactSchedule fresh_s;
   fresh_s.update(c, g);
-  ASSERT_NE(fresh_s.late, fresh_g.late);
+  ASSERT_NE(fresh_s.force_late, fresh_g.force_late);
   sc.update(c, g);
   expect_same_orders(sc, fresh_s, "segment size changed");
 }
@@ -536,25 +540,37 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
   // late pairs in the accumulate stage) and the energy sums run on the OpenMP threads
   // here; the state, the viscous forces and the books must not change. The default
   // regions (2048 grains) hold the whole 1600-grain packing in one unit; regions of 64
-  // grains give every stage units for both threads. The default segments (4096 pairs)
-  // cut its ~5600 pairs in two; segments of 256 pairs give most grains late pairs.
-  for (const auto [region, segment] : {std::pair<std::size_t, std::size_t>{0, 0}, {64, 256}}) {
-    SCOPED_TRACE("region grains " + std::to_string(region) + ", segment pairs " + std::to_string(segment));
-    RegionGrains guard(region);
-    test::SegmentPairs segments(segment);
-    const auto run = [segment](int threads) {
+  // grains give every stage units for both threads. The default segments (a 32nd of its
+  // ~5600 pairs, rounded up: 256) give most grains late pairs, one segment of 2^20 none.
+  // A skin of 1e-12 m rebuilds the pair list at every step: the force order must follow.
+  struct Case {
+    std::size_t region, segment;
+    double skin;
+  };
+  for (const Case c : {Case{0, 0, 0.0}, Case{64, std::size_t(1) << 20, 0.0}, Case{0, 0, 1e-12}}) {
+    SCOPED_TRACE("region grains " + std::to_string(c.region) + ", segment pairs " + std::to_string(c.segment) +
+                 ", skin " + std::to_string(c.skin));
+    RegionGrains guard(c.region);
+    test::SegmentPairs segments(c.segment);
+    const auto run = [c](int threads) {
       test::ThreadCount team(threads);
       World w = dense_world();
+      if (c.skin > 0.0) w.broadphase.skin = c.skin;
+      const std::uint64_t rebuilds = w.broadphase.rebuild_count();
       w.run(30);
       EXPECT_GT(w.pairs.active_count(), 2000u);
-      if (segment == 256) {
+      if (c.skin > 0.0) {
+        EXPECT_GE(w.broadphase.rebuild_count(), rebuilds + 25);
+      }
+      if (c.segment == 0) {
         // Late pairs that are contacts of free grains: the accumulate stage's part counts.
         ContactSchedule sc;
         sc.update(w.pairs, w.grains);
+        EXPECT_EQ(sc.segment_pairs(), 256u);
         std::size_t late = 0;
         for (std::size_t i = 0; i < w.grains.size(); ++i)
-          for (std::uint32_t q = sc.late_start[i]; q < sc.late_start[i + 1]; ++q)
-            late += w.grains.motion[i] == Motion::Free && w.pairs.active[sc.late[q] & ~ContactSchedule::kSecond];
+          for (std::uint32_t q = sc.force_late_start[i]; q < sc.force_late_start[i + 1]; ++q)
+            late += w.grains.motion[i] == Motion::Free && w.pairs.active[sc.force_late[q] & ~ContactSchedule::kSecond];
         EXPECT_GT(late, 1000u);
       }
       EXPECT_GT(w.energies.dissipated_damping, 0.0);
@@ -592,9 +608,8 @@ TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
   // stealing loop (the contacts stage, every damping stage, the per-grain passes), so the
   // other takes over its blocks. Whoever runs a block, the state, the viscous forces and
   // the books must be the one-thread ones, bit for bit. Regions of 64 grains give the
-  // damping stages units to take over, segments of 256 pairs the contacts stage.
+  // damping stages units to take over; the contacts stage has 22 segments of 256 pairs.
   RegionGrains guard(64);
-  test::SegmentPairs segments(256);
   const auto run = [](int threads) {
     test::ThreadCount team(threads);
     World w = dense_world();

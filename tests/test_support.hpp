@@ -75,7 +75,7 @@ class ThreadCount {
   ThreadCount& operator=(const ThreadCount&) = delete;
 
  private:
-  int before_ = 1;
+  [[maybe_unused]] int before_ = 1;
 };
 
 /// The force order's segment size for a scope (detail::set_force_segment_pairs; 0: the

@@ -50,9 +50,9 @@ namespace polydem {
 class ContactSchedule {
  public:
   /// Rebuilds the orders if the pair keys, the number of grains or the grains' motion
-  /// changed since the last call. The keys are recognised by the list's revision (every
-  /// change of them draws a new one), the motion by a copy (1 B per grain): a copy of
-  /// the keys was 28 B per grain of a 1 KiB budget (docs/performance.md, "Memory").
+  /// changed since the last call (or a testing hook's region or segment size). The keys are recognised by the list's
+  /// revision (every change of them draws a new one), the motion by a copy (1 B per grain): a copy of the keys was 28 B
+  /// per grain of a 1 KiB budget (docs/performance.md, "Memory").
   void update(const PairList& pairs, const Grains& g);
 
   /// The sweep's order (pair indices) and its pieces. A block is at most kBlock pairs of
@@ -99,20 +99,24 @@ class ContactSchedule {
   /// its contacts there are a prefix of its key order, added in the contacts stage by the
   /// thread running the home (no other thread writes the grain); the rest, its late pairs,
   /// are added after the stage, in key order. first_pair[i] is grain i's first pair
-  /// (kNoPair: none); its late pairs are late[late_start[i] .. late_start[i+1]),
-  /// ascending, bit 31 (kSecond) set where i is the pair's second grain (j). In a dense
-  /// packing numbered row by row only the grains of a segment's first row have late
+  /// (kNoPair: none); its late pairs are force_late[force_late_start[i] ..
+  /// force_late_start[i+1]), ascending, bit 31 (kSecond) set where i is the pair's second
+  /// grain (j). (The force order's late pairs; not the damping sweep's late stages.) In a
+  /// dense packing numbered row by row only the grains of a segment's first row have late
   /// pairs (40,000 grains: ~5 % of the contacts).
   std::vector<std::uint32_t> first_pair;
-  std::vector<std::uint32_t> late;
-  std::vector<std::uint32_t> late_start;
+  std::vector<std::uint32_t> force_late;
+  std::vector<std::uint32_t> force_late_start;
   static constexpr std::uint32_t kSecond = 0x80000000u;
   static constexpr std::uint32_t kNoPair = 0xffffffffu;
-  /// Pairs per segment (detail::set_force_segment_pairs changes it for tests). Free as far
-  /// as the results go (the sums are in key order for any segments); 4096 pairs are ~6
-  /// rows of a dense 200 x 200 packing and 35 units for the threads at 40,000 grains. A
-  /// multiple of the contacts stage's blocks (256 pairs), which it runs whole.
+  /// Pairs per segment: a 32nd of the pairs, rounded up to a multiple of the contacts
+  /// stage's blocks (kSegmentBlock pairs, which it runs whole), at most kSegmentPairs
+  /// (detail::set_force_segment_pairs fixes it for tests). Free as far as the results go
+  /// (the sums are in key order for any segments): at least 32 units for the threads' tail
+  /// stealing where that is possible; 4096 pairs are ~6 rows of a dense 200 x 200
+  /// packing and 35 units at 40,000 grains.
   static constexpr std::size_t kSegmentPairs = 4096;
+  static constexpr std::size_t kSegmentBlock = 256;
   std::size_t segment_pairs() const { return segment_pairs_; }
   static constexpr unsigned kMaxColours = 63;  ///< colour 63 is the serial remainder
   static constexpr std::uint32_t kBlock = 128;
@@ -136,6 +140,7 @@ class ContactSchedule {
   std::size_t grains_ = std::size_t(-1);
   std::size_t region_grains_ = 0;  ///< region size of the orders built
   std::size_t segment_pairs_ = 0;  ///< segment size of the force order built
+  std::size_t forced_segment_pairs_ = 0;  ///< the testing hook's size it was built with
   std::size_t colours_ = 0, late_ = 0;
 };
 
@@ -159,7 +164,7 @@ bool damping_lanes_in_use();
 void set_damping_region_grains(std::size_t grains);
 std::size_t damping_region_grains();
 /// Testing hook: the segment size of the force order of schedules updated from now on
-/// (0: ContactSchedule::kSegmentPairs; else a multiple of 256). Small segments give many
+/// (0: the default, ContactSchedule::segment_pairs; else a multiple of 256). Small segments give many
 /// grains late pairs in a small sample. Not thread-safe: set it while no step runs.
 void set_force_segment_pairs(std::size_t pairs);
 std::size_t force_segment_pairs();

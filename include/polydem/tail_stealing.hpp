@@ -11,8 +11,9 @@
 // the host runs one vCPU slower, the fast thread takes over the slow one's tail.
 //
 // Determinism: a block is run exactly once, by one thread, from start to end. Loops whose
-// blocks write only their own results (the contacts stage, the damping sweep's colours, the
-// per-grain passes) give the same bits whoever runs a block.
+// blocks write only their own results (the damping sweep's units, the per-grain passes),
+// or data that no other block writes (the contacts stage's segments: each grain's forces
+// at its home segment, ContactSchedule), give the same bits whoever runs a block.
 //
 // A range is one 64-bit word, (front << 32) | back; the owner advances the front and the
 // thieves lower the back, both by compare-and-swap on the same word, so the two ends can
