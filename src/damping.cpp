@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #ifdef POLYDEM_HAVE_OPENMP
 #include <omp.h>
@@ -18,14 +20,19 @@ namespace {
 typedef double D2 __attribute__((vector_size(16)));
 
 std::size_t g_region_grains = 0;  // 0: ContactSchedule::kRegionGrains
-std::size_t g_segment_pairs = 0;  // 0: ContactSchedule::kSegmentPairs
+std::size_t g_segment_pairs = 0;  // 0: ContactSchedule's own choice (a 32nd of the pairs)
 
 }  // namespace
 
 namespace detail {
 void set_damping_region_grains(std::size_t grains) { g_region_grains = grains; }
 std::size_t damping_region_grains() { return g_region_grains == 0 ? ContactSchedule::kRegionGrains : g_region_grains; }
-void set_force_segment_pairs(std::size_t pairs) { g_segment_pairs = pairs; }
+void set_force_segment_pairs(std::size_t pairs) {
+  if (pairs % ContactSchedule::kSegmentBlock != 0)  // the contacts stage runs whole blocks
+    throw std::invalid_argument("force segments of " + std::to_string(pairs) + " pairs: not a multiple of " +
+                                std::to_string(ContactSchedule::kSegmentBlock));
+  g_segment_pairs = pairs;
+}
 std::size_t force_segment_pairs() { return g_segment_pairs; }
 }  // namespace detail
 

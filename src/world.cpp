@@ -299,11 +299,9 @@ void World::contacts_stage() {
 #endif
   late_forces_ = !serial;
   if (!serial) schedule_.update(pairs, grains);
-  const std::size_t seg_pairs = serial ? np : schedule_.segment_pairs();
-  if (!serial && seg_pairs % kBlock != 0)  // the segments run whole blocks
-    throw std::logic_error("force segments of " + std::to_string(seg_pairs) + " pairs: not a multiple of " +
-                           std::to_string(kBlock));
-  const std::size_t seg_blocks = seg_pairs == 0 ? 1 : (seg_pairs + kBlock - 1) / kBlock;
+  // One segment of every block on one thread; on threads the schedule's (whole blocks:
+  // kSegmentBlock == kBlock, and the testing hook takes multiples of it only).
+  const std::size_t seg_blocks = serial ? std::max<std::size_t>(nb, 1) : schedule_.segment_pairs() / kBlock;
   const std::size_t ns = (nb + seg_blocks - 1) / seg_blocks;
   const std::uint32_t* const first_pair = schedule_.first_pair.data();
   // x'/dt and phi'/dt of the predicted state (store_rates).

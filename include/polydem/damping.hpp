@@ -164,7 +164,8 @@ bool damping_lanes_in_use();
 void set_damping_region_grains(std::size_t grains);
 std::size_t damping_region_grains();
 /// Testing hook: the segment size of the force order of schedules updated from now on
-/// (0: the default, ContactSchedule::segment_pairs; else a multiple of 256). Small segments give many
+/// (0: the default, ContactSchedule::segment_pairs; else a multiple of 256, or
+/// std::invalid_argument). Small segments give many
 /// grains late pairs in a small sample. Not thread-safe: set it while no step runs.
 void set_force_segment_pairs(std::size_t pairs);
 std::size_t force_segment_pairs();
