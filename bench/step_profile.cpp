@@ -68,6 +68,8 @@ int main(int argc, char** argv) {
               static_cast<double>(w->pairs.size()) / n,
               static_cast<unsigned long long>(w->broadphase.rebuild_count()));
   std::printf("hash %s\n", hash_hex(state_hash(*w)).c_str());
+  std::printf("pairs left out as proven apart: %.3f per grain-step\n",
+              static_cast<double>(p.pairs_left_apart) / (n * static_cast<double>(p.steps)));
   std::printf("wall %.3f s  particle-steps/s %.3g  ns/contact %.1f\n", wall, n * static_cast<double>(steps) / wall,
               wall * 1e9 / (static_cast<double>(steps) * static_cast<double>(w->pairs.active_count())));
   std::printf("| stage | ns/grain/step | share |\n|---|---|---|\n");

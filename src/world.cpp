@@ -170,11 +170,14 @@ void World::step() {
   profile.predict += seconds_since(t0);
 
   t0 = Clock::now();
-  if (rebuild) broadphase.rebuild(grains, pairs, parallel());
+  if (rebuild) {
+    broadphase.rebuild(grains, pairs, parallel());
+    apart_.reset_motions();  // measured from the new build
+  }
   profile.broadphase += seconds_since(t0);
 
   t0 = Clock::now();
-  contacts_stage();
+  contacts_stage(true);
   profile.contacts += seconds_since(t0);
 
   t0 = Clock::now();
@@ -207,6 +210,7 @@ bool World::predict() {
   start_angle_.resize(grains.size());
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
+  apart_.resize_motions(grains.size());
   // One pass over blocks of grains: start state for the work books, Taylor predictor, the
   // predicted rates for the contacts stage, world vertices, cleared force (all independent
   // per grain), the Verlet check (Broadphase::moved_too_far). The rotations' sines and
@@ -232,7 +236,11 @@ bool World::predict() {
       grains.update_world(static_cast<std::size_t>(i), cs[i - i0], sn[i - i0]);
       grains.force[i] = Vec2{};
       grains.torque[i] = 0.0;
-      if (listed) far |= broadphase.moved_too_far(grains, static_cast<std::size_t>(i));
+      if (listed) {
+        const double moved = broadphase.motion(grains, static_cast<std::size_t>(i));
+        apart_.set_motion(static_cast<std::size_t>(i), moved);
+        far |= moved > 0.5 * broadphase.skin;  // Broadphase::moved_too_far
+      }
     }
     if (far) moved.store(true, std::memory_order_relaxed);
   });
@@ -255,7 +263,7 @@ void World::initialize_accelerations() {
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
   for (std::size_t i = 0; i < grains.size(); ++i) store_rates(i);
-  contacts_stage();
+  contacts_stage(false);
   accumulate_stage();
   external_stage();
   pairs.history = history;
@@ -277,7 +285,7 @@ void World::initialize_accelerations() {
   }
 }
 
-void World::contacts_stage() {
+void World::contacts_stage(bool step_path) {
   const std::size_t np = pairs.size();
   const std::size_t nb = (np + kBlock - 1) / kBlock;
   blocks_.assign(nb, BlockSums{});
@@ -307,6 +315,10 @@ void World::contacts_stage() {
   // x'/dt and phi'/dt of the predicted state (store_rates).
   const Vec2* const velocity = step_.vec.data();
   const double* const spin = step_.rot.data();
+  // Pairs proven apart (apart_pairs.hpp) are left out on the step's own call, whose
+  // predictor has measured the motions.
+  if (step_path) apart_.begin_step(np, pairs.revision(), broadphase.rebuild_count(), broadphase.skin);
+  const bool leave_out = step_path && detail::leave_out_apart_pairs();
 
   // The blocks' sweep for the law's type: through CoulombSpringLaw (final, defined in its
   // header) the call is inlined, which keeps the law's result in registers (its call
@@ -322,22 +334,37 @@ void World::contacts_stage() {
       OverlapQuery query[kOverlapChunk];
       Overlap overlap[kOverlapChunk];
       bool overlapping[kOverlapChunk];
-      for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end; c0 += kOverlapChunk) {
-        const std::size_t c1 = std::min(end, c0 + kOverlapChunk);
+      std::uint32_t index[kOverlapChunk];
+      for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end;) {
+        // The chunk: the next pairs not proven apart. A pair proven apart is left as the
+        // last step left it, not in contact and without history, which is what the
+        // kernel would find again ("Pairs proven apart").
+        std::size_t nq = 0, c1 = c0;
+        for (; c1 < end && nq < kOverlapChunk; ++c1) {
+          const std::uint32_t i = PairList::first(pairs.key(c1)), j = PairList::second(pairs.key(c1));
+          if (leave_out && apart_.left_out(c1, i, j)) {
+            ++s.left_apart;
+            continue;
+          }
+          index[nq] = static_cast<std::uint32_t>(c1);
+          query[nq++] = {grains.world(i), grains.world(j)};
+        }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
-        for (std::size_t p = c0; p < c1; ++p)
-          query[p - c0] = {grains.world(PairList::first(pairs.key(p))), grains.world(PairList::second(pairs.key(p)))};
-        intersect_convex_batch(std::span<const OverlapQuery>(query, c1 - c0), overlap, overlapping);
-        for (std::size_t p = c0; p < c1; ++p) {
+        intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping);
+        c0 = c1;
+        for (std::size_t q = 0; q < nq; ++q) {
+          const std::size_t p = index[q];
           const std::uint32_t i = PairList::first(pairs.key(p));
           const std::uint32_t j = PairList::second(pairs.key(p));
-          const Overlap& ov = overlap[p - c0];
-          if (!overlapping[p - c0]) {
+          const Overlap& ov = overlap[q];
+          if (!overlapping[q]) {
             // Separation ends the contact: its history dies with it (model.md §2).
             pairs.active[p] = 0;
             pairs.history[p] = ContactHistory{};
+            if (step_path) apart_.found_apart(p, i, j, grains);
             continue;
           }
+          if (step_path) apart_.found_overlapping(p);
           // Eq. (3): relative velocity of the two material points at the overlap centroid;
           // branch vectors point from each centre of mass to that point.
           const Vec2 li = ov.centroid - grains.position(i);
@@ -390,7 +417,9 @@ void World::contacts_stage() {
     total.en += s.en;
     total.et += s.et;
     total.fric += s.fric;
+    total.left_apart += s.left_apart;
   }
+  profile.pairs_left_apart += total.left_apart;
   energies.elastic_normal = total.en;
   energies.elastic_tangential = total.et;
   energies.dissipated_friction += total.fric;

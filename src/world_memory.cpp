@@ -34,6 +34,7 @@ std::vector<MemoryItem> World::memory_breakdown() const {
            bytes(s.stage_unit) + bytes(s.first_pair) + bytes(s.force_late) + bytes(s.force_late_start) +
            bytes(s.block_sum) + s.change_detector_bytes()},
       {"schedule.grain_state (damping sweep)", bytes(s.grain_state)},
+      {"pairs proven apart (motions, slacks)", apart_.memory_bytes()},
       {"work books (and the step's rates)",
        bytes(step_.vec) + bytes(start_position_) + bytes(step_.rot) + bytes(start_angle_)},
       {"block sums, guards, records", bytes(blocks_) + bytes(bad_overlap_) + bytes(records)},

@@ -30,10 +30,8 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
   o.seed = seed;
   o.shrink = 0.9;
   const Sample s = generate_voronoi(o);
-  Material m = test::elastic_material(1e8, 0.3);
-  const double ts = std::sqrt(m.density * 1e-6 / m.contact.kn);
-  m.contact.gamma_n = 1.0 / (0.1 * ts);
-  m.contact.gamma_t = 0.33 * m.contact.gamma_n;
+  double ts = 0.0;
+  const Material m = test::damped_material(1e8, 0.3, ts);
   const double dt = 0.05 * ts;
   Grains g;
   for (const auto& poly : s.grains) g.add(poly, m.density, 0, Motion::Free, {}, 0.0, dt);

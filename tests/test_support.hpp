@@ -54,6 +54,16 @@ inline Material elastic_material(double kn = 1e8, double mu = 0.0) {
   return m;
 }
 
+/// elastic_material with the paper's damping, t_r / t_s = 0.1 (gamma_n = 10 / t_s,
+/// gamma_t = 0.33 gamma_n), t_s = sqrt(m / k_n) for a grain of 1 mm^2 (written to ts).
+inline Material damped_material(double kn, double mu, double& ts) {
+  Material m = elastic_material(kn, mu);
+  ts = std::sqrt(m.density * 1e-6 / m.contact.kn);
+  m.contact.gamma_n = 1.0 / (0.1 * ts);
+  m.contact.gamma_t = 0.33 * m.contact.gamma_n;
+  return m;
+}
+
 /// OpenMP's thread count for a scope, restored at its end (also when an assertion leaves
 /// the test early), so that one test cannot change the threads of the next.
 class ThreadCount {

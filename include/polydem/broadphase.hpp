@@ -26,8 +26,12 @@ class Broadphase {
   /// Whether grain i has moved (translation plus rotation times its radius) by more than
   /// half the skin since the last build; only with has_list. The step checks this in the
   /// predictor's pass over the grains (World::predict), which saves a pass of its own.
-  bool moved_too_far(const Grains& g, std::size_t i) const {
-    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i] > 0.5 * skin;
+  bool moved_too_far(const Grains& g, std::size_t i) const { return motion(g, i) > 0.5 * skin; }
+  /// How far any point of grain i can have moved since the last build: its translation
+  /// plus its rotation times its radius (a chord is no longer than its arc); only with
+  /// has_list.
+  double motion(const Grains& g, std::size_t i) const {
+    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i];
   }
   /// Rebuilds `pairs` from the current world vertices, keeping history by key.
   void rebuild(const Grains& g, PairList& pairs, bool parallel = false);

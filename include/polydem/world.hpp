@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "polydem/apart_pairs.hpp"
 #include "polydem/broadphase.hpp"
 #include "polydem/contact_law.hpp"
 #include "polydem/damping.hpp"
@@ -40,6 +41,8 @@ class ExternalLoad {
 struct StepProfile {
   double predict = 0, broadphase = 0, contacts = 0, accumulate = 0, external = 0, correct = 0, damping = 0;
   std::uint64_t steps = 0;
+  /// Pairs the contacts stage left out as proven apart (ApartPairs), summed over the steps.
+  std::uint64_t pairs_left_apart = 0;
 };
 
 /// One contact as recorded for outputs (only on steps where recording is asked for).
@@ -124,7 +127,9 @@ class World {
   bool parallel() const { return grains.size() >= settings_.parallel_min_grains; }
   bool predict();  // returns whether the Verlet list must be rebuilt
   void clear_forces();
-  void contacts_stage();
+  // step_path: the step's own call, whose predictor has measured the grains' motion, so
+  // that pairs proven apart may be left out (apart_); false from initialize_accelerations.
+  void contacts_stage(bool step_path);
   void accumulate_stage();
   void open_external_books(std::size_t i);
   void add_force_to(std::uint32_t i, Vec2 f, Vec2 c);
@@ -146,6 +151,7 @@ class World {
   // Per-block partial sums (fixed block size, so sums do not depend on thread count).
   struct BlockSums {
     double en = 0, et = 0, damp = 0, fric = 0;
+    std::uint64_t left_apart = 0;
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
@@ -156,6 +162,8 @@ class World {
   TailStealing stealing_;
   // Orders derived from the pair list (the damping sweep, the force order).
   ContactSchedule schedule_;
+  // Pairs the contacts stage may leave out (apart_pairs.hpp).
+  ApartPairs apart_;
   // Work books: the state at the step's start.
   std::vector<Vec2> start_position_;
   std::vector<double> start_angle_;
