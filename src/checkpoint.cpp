@@ -1,5 +1,6 @@
 // Checkpoint file format and World (de)serialisation (checkpoint.hpp, docs/checkpoint.md).
 #include "polydem/checkpoint.hpp"
+#include "polydem/polygon.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -274,6 +275,9 @@ World deserialize_world(std::string_view bytes, const std::string& file) {
     if (g.material[i] >= materials.size()) bad("material", id + " refers to an undefined material");
     if (!std::isfinite(g.area[i]) || !std::isfinite(g.radius[i]) || !(g.radius[i] >= 0.0))
       bad("radius", id + ": non-finite area or radius");
+    // The Verlet check and the pairs proven apart bound a grain's rotation by its radius.
+    if (g.radius[i] < (1.0 - 1e-9) * polygon_radius(g.body(i), Vec2{}))
+      bad("radius", id + ": smaller than its largest centre-vertex distance");
     if (!(g.mass[i] > 0.0) || !std::isfinite(g.mass[i]) || !(g.inertia[i] > 0.0) || !std::isfinite(g.inertia[i]))
       bad("mass", id + ": mass and inertia must be positive and finite");
     for (int k = 0; k < gear::kOrder; ++k)

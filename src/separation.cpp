@@ -7,20 +7,25 @@ namespace polydem {
 
 namespace {
 
-// The largest gap along the outward normals of p's edges: for each edge, the least
-// signed distance of q's vertices beyond its line (p lies behind every edge line of its
-// own: convex, counter-clockwise), the vertices taken relative to the origin o.
+// The largest gap between the vertex sets of p and q along the outward normals of p's
+// edges: for each edge, q's least projection on the normal less p's greatest, the
+// vertices taken relative to the origin o. p's own vertices are projected too, rather
+// than taken to lie behind the edge's line: the rounded world vertices of a polygon with
+// a very short edge between nearly flat corners need not be convex to the last ulp, and
+// the line of that edge, tilted by their round-off, can cut through p far from the edge.
+// A gap between the two sets along any direction is a gap between their convex hulls.
 double gap_along_edges(std::span<const Vec2> p, std::span<const Vec2> q, Vec2 o, double best) {
   const std::size_t n = p.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec2 pi = p[i] - o;
     const Vec2 e = p[i + 1 == n ? 0 : i + 1] - p[i];
     const Vec2 out{e.y, -e.x};  // outward normal (not unit)
-    double least = INFINITY;
-    for (const Vec2& v : q) least = std::fmin(least, dot(out, (v - o) - pi));
-    if (least <= 0.0) continue;
+    double hi = -INFINITY, lo = INFINITY;
+    for (const Vec2& u : p) hi = std::fmax(hi, dot(out, u - o));
+    for (const Vec2& v : q) lo = std::fmin(lo, dot(out, v - o));
+    const double gap = lo - hi;
+    if (!(gap > 0.0)) continue;
     const double len = norm(out);
-    if (least > best * len) best = least / len;
+    if (gap > best * len) best = gap / len;
   }
   return best;
 }

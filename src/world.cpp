@@ -337,8 +337,8 @@ void World::contacts_stage(bool step_path) {
       std::uint32_t index[kOverlapChunk];
       for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end;) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
-        // last step left it, not in contact and without history, which is what the
-        // kernel would find again ("Pairs proven apart").
+        // step that formed its proof left it, not in contact and without history, which
+        // is what the kernel would find again ("Pairs proven apart").
         std::size_t nq = 0, c1 = c0;
         for (; c1 < end && nq < kOverlapChunk; ++c1) {
           const std::uint32_t i = PairList::first(pairs.key(c1)), j = PairList::second(pairs.key(c1));

@@ -285,3 +285,52 @@ TEST(ApartPairs, APairThatTouchesLosesItsProof) {
   // out in its last state, still in contact.
   expect_same_bits(3e-5, {{5, 0.0, 0.0}, {20, -8.0, 0.0}, {30, 8.0, 0.0}}, 1, 10);
 }
+
+TEST(ApartPairs, RoundedVerticesOfANearlyFlatCornerFarFromTheOrigin) {
+  // A fixed grain far from the origin (x ~ 1000) whose top is a nearly straight chain with
+  // an edge of 1e-11 between two turns of 1e-7: rounded to the ulps of its coordinates,
+  // that edge's direction is off by ~1e-2, and its line cuts through the grain itself. A
+  // separating-axis bound that took the grain to lie behind its own edge lines reported a
+  // gap of 3e-4 here, where the square above it is 2e-7 away (found by a review). The
+  // square is driven down into the grain, 1e-7 per step.
+  const auto run = [](bool leave_out, bool& touched, double& worst_bound_excess) {
+    detail::set_leave_out_apart_pairs(leave_out);
+    const double a = 1e-7, eps = 1e-11, angle = 0.001;
+    const std::vector<Vec2> body = {{-1, -1}, {1, -1}, {1, 0}, {eps / 2, a}, {-eps / 2, a}, {-1, 0}};
+    EXPECT_EQ(polygon_invalid_reason(body), "");
+    const Vec2 up{-std::sin(angle), std::cos(angle)}, along{std::cos(angle), std::sin(angle)};
+    const Vec2 at{1000.0, 300.0};
+    std::vector<Vec2> grain, square;
+    for (const Vec2& v : body) grain.push_back(at + v.x * along + v.y * up);
+    for (const Vec2& v : test::box({0.6, 0.3 + 2e-7}, 0.6, 0.6)) square.push_back(at + v.x * along + v.y * up);
+    const Material m = test::elastic_material(1e8, 0.3);
+    const double dt = 0.05 * std::sqrt(m.density * 4.0 / m.contact.kn);
+    Grains g;
+    g.add(grain, m.density, 0, Motion::Fixed, {}, 0.0, dt);
+    const std::uint32_t q = g.add(square, m.density, 0, Motion::Free, {}, 0.0, dt);
+    WorldSettings ws;
+    ws.dt = dt;
+    ws.skin = 0.1;
+    World w(std::move(g), {m}, ws);
+    touched = false;
+    worst_bound_excess = -INFINITY;
+    for (int k = 0; k < 30; ++k) {
+      w.grains.lin[q][1] = -1e-7 * up;
+      for (int d = 2; d < gear::kOrder; ++d) w.grains.lin[q][d] = Vec2{};
+      w.step();
+      touched |= w.pairs.active_count() > 0;
+      const std::vector<Vec2> p0(w.grains.world(0).begin(), w.grains.world(0).end());
+      const std::vector<Vec2> p1(w.grains.world(q).begin(), w.grains.world(q).end());
+      worst_bound_excess = std::max(worst_bound_excess, separation_lower_bound(p0, p1) - brute_distance(p0, p1));
+    }
+    detail::set_leave_out_apart_pairs(true);
+    return state_hash(w);
+  };
+  bool touched_all = false, touched_out = false;
+  double excess_all = 0.0, excess_out = 0.0;
+  const std::uint64_t all = run(false, touched_all, excess_all), out = run(true, touched_out, excess_out);
+  EXPECT_TRUE(touched_all);
+  // brute_distance is 0 once they overlap: the bound is then <= 0 as well.
+  EXPECT_LE(excess_all, 1e-12);
+  EXPECT_EQ(out, all);
+}

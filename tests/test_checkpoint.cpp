@@ -218,6 +218,15 @@ TEST(Checkpoint, DamagedFilesAreRefusedWithTheReason) {
   c.sections.erase("world");
   EXPECT_NE(input_error_reason([&] { restore_world(c, "x"); }).find("missing section"), std::string::npos);
 
+  // A radius below the largest centre-vertex distance (the Verlet check would miss turns).
+  const double radius3 = w.grains.radius[3];
+  w.grains.radius[3] *= 0.5;
+  EXPECT_NE(input_error_reason([&] {
+              deserialize_world(serialize_world(w), "x");
+            }).find("grain 3: smaller than its largest centre-vertex distance"),
+            std::string::npos);
+  w.grains.radius[3] = radius3;
+
   // Inconsistent array sizes.
   w.grains.area.pop_back();
   EXPECT_NE(input_error_reason([&] { deserialize_world(serialize_world(w), "x"); }).find("inconsistent array sizes"),

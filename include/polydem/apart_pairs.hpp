@@ -5,15 +5,18 @@
 // pair is not in contact and has no history, which is what the kernel would find again.
 //
 // The proof. Every point of grain i is within motion_i of where it was at the pair list's
-// build (Broadphase::motion: translation plus rotation times the radius; a convex polygon
-// moves no more than its vertices). If the kernel found i and j apart at a step where
-// their distance was at least d (separation_lower_bound) and their motions m_i, m_j, then
-// at a later step with motions m_i', m_j' (same build) their distance is at least
-// d - (m_i + m_j) - (m_i' + m_j'): each point has moved by at most its motion then plus
-// its motion now. The pair is left out while the slack s = d - margin - (m_i + m_j)
-// exceeds m_i' + m_j'. The margin (a millionth of the radii, and 1e-12 of the
-// coordinates) covers the round-off of the world vertices and of d: the pairs left out
-// are apart by far more than the kernel's tolerance for touching.
+// build (Broadphase::motion: translation plus rotation times the radius; the convex hull
+// of a grain's vertices moves no more than they do). If the kernel found i and j apart at
+// a step where the hulls of their (rounded) world vertices were at least d apart
+// (separation_lower_bound, which assumes no convexity of the rounded vertices) and their
+// motions were m_i, m_j, then at a later step with motions m_i', m_j' (same build) the
+// hulls are at least d - (m_i + m_j) - (m_i' + m_j') apart: each point has moved by at
+// most its motion then plus its motion now. The pair is left out while the slack
+// s = d - margin - (m_i + m_j) exceeds m_i' + m_j'. The margin (a millionth of the radii,
+// and 1e-12 of the coordinates) covers the round-off of d and the world vertices'
+// departures from a rigid motion (a few ulps of the coordinates and radii per step):
+// the pairs left out are disjoint, with hulls apart by far more than the kernel's
+// tolerance for touching, and for disjoint hulls the kernel finds no overlap (tested).
 #include <cstdint>
 #include <span>
 #include <vector>
