@@ -334,3 +334,23 @@ TEST(ApartPairs, RoundedVerticesOfANearlyFlatCornerFarFromTheOrigin) {
   EXPECT_LE(excess_all, 1e-12);
   EXPECT_EQ(out, all);
 }
+
+TEST(ApartPairs, NoProofForEdgesTooShortForTheirCoordinates) {
+  // Two triangles 0.1 apart: proven apart, unless one has an edge so short (5e-12 at
+  // coordinates ~1) that round-off decides its direction.
+  const auto proven = [](double edge) {
+    Grains g;
+    g.add(std::vector<Vec2>{{1.0, 1.0}, {1.5, 1.0}, {1.5, 1.0 + edge}, {1.0, 1.5}}, 1.0, 0, Motion::Free, {}, 0.0, 1.0);
+    g.add(std::vector<Vec2>{{1.6, 1.0}, {2.1, 1.0}, {1.6, 1.5}}, 1.0, 0, Motion::Free, {}, 0.0, 1.0);
+    EXPECT_EQ(polygon_invalid_reason(g.world(0)), "");
+    ApartPairs ap;
+    ap.resize_motions(2);
+    ap.set_motion(0, 0.0);
+    ap.set_motion(1, 0.0);
+    ap.begin_step(1, 1, 1, 0.05);
+    ap.found_apart(0, 0, 1, g);
+    return ap.left_out(0, 0, 1);
+  };
+  EXPECT_TRUE(proven(0.2));
+  EXPECT_FALSE(proven(5e-12));
+}

@@ -16,7 +16,10 @@
 // and 1e-12 of the coordinates) covers the round-off of d and the world vertices'
 // departures from a rigid motion (a few ulps of the coordinates and radii per step):
 // the pairs left out are disjoint, with hulls apart by far more than the kernel's
-// tolerance for touching, and for disjoint hulls the kernel finds no overlap (tested).
+// tolerance for touching. The kernel finds no overlap for them: tested on random pairs
+// apart by just over the margin; a review's fuzz of needles and slivers found it
+// reporting overlaps of disjoint grains only at gaps below a fifth of the margin, and at
+// edges too short for their coordinates, whose grains get no proof (found_apart).
 #include <cstdint>
 #include <span>
 #include <vector>
