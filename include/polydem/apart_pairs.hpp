@@ -33,9 +33,10 @@ class ApartPairs {
   /// Grain i's motion since the build (the predictor's Verlet check), kept as a float no
   /// smaller than it.
   void set_motion(std::size_t i, double motion) { motion_[i] = at_least(motion); }
-  /// Sizes the motions for n grains (their values are set by set_motion or reset_motion).
+  /// Sizes the motions for n grains (their values are set by set_motion or reset_motions).
   void resize_motions(std::size_t n) { motion_.resize(n); }
-  /// The list was rebuilt: every grain is where the build saw it.
+  /// The list was rebuilt: every grain is where the build saw it. (Only for tighter
+  /// proofs at the rebuild's step: the motions measured from the old build are larger.)
   void reset_motions();
 
   /// Before the contacts stage: forgets every proof unless the slacks were formed for
