@@ -239,7 +239,7 @@ bool World::predict() {
       if (listed) {
         const double moved = broadphase.motion(grains, static_cast<std::size_t>(i));
         apart_.set_motion(static_cast<std::size_t>(i), moved);
-        far |= moved > 0.5 * broadphase.skin;  // Broadphase::moved_too_far
+        far |= broadphase.too_far(moved);
       }
     }
     if (far) moved.store(true, std::memory_order_relaxed);

@@ -26,7 +26,9 @@ class Broadphase {
   /// Whether grain i has moved (translation plus rotation times its radius) by more than
   /// half the skin since the last build; only with has_list. The step checks this in the
   /// predictor's pass over the grains (World::predict), which saves a pass of its own.
-  bool moved_too_far(const Grains& g, std::size_t i) const { return motion(g, i) > 0.5 * skin; }
+  bool moved_too_far(const Grains& g, std::size_t i) const { return too_far(motion(g, i)); }
+  /// Whether a grain's motion (below) calls for a rebuild: more than half the skin.
+  bool too_far(double motion) const { return motion > 0.5 * skin; }
   /// How far any point of grain i can have moved since the last build: its translation
   /// plus its rotation times its radius (a chord is no longer than its arc); only with
   /// has_list.
