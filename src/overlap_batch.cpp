@@ -43,6 +43,7 @@ namespace {
 constexpr int kLanes = 8;  // pairs per pass
 constexpr int kVerts = overlap_rules::kTwoCrossingMaxVertices;  // as two_crossings in overlap.cpp
 static_assert(kVerts == 8, "a polygon's vertices are the eight lanes of one register");
+static_assert(fits_overlap_lanes(kVerts, kVerts) && !fits_overlap_lanes(kVerts + 1, 3), "the lanes' vertex counts");
 
 const bool g_cpu_batch =
     __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512bw");
@@ -637,7 +638,8 @@ void set_overlap_batch_vbmi2(bool allowed) {
 }
 }  // namespace detail
 
-std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit) {
+std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit,
+                                   OverlapLaneCounts* counts) {
   std::size_t k = 0, settled = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
   if (detail::overlap_batch_lanes()) {
@@ -648,6 +650,10 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
     bool* lane_hit[kLanes];
     int filled = 0;
     const auto flush = [&] {
+      if (counts) {
+        ++counts->passes;
+        counts->pairs += static_cast<std::uint64_t>(filled);
+      }
       const unsigned left = batch8(lanes, lane_out, lane_hit);
       for (int l = 0; l < filled; ++l) {
         const std::size_t p = static_cast<std::size_t>(lane_out[l] - out);
@@ -660,7 +666,7 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
     };
     for (; k < q.size(); ++k) {
       const std::size_t n = q[k].a.size(), m = q[k].b.size();
-      if (n < 3 || m < 3 || n > kVerts || m > kVerts) {
+      if (!fits_overlap_lanes(n, m)) {
         hit[k] = intersect_convex(q[k].a, q[k].b, out[k]);
         continue;
       }

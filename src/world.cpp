@@ -28,8 +28,10 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // whatever the thread count.
 constexpr std::size_t kBlock = 256;
 static_assert(ContactSchedule::kSegmentBlock == kBlock, "the force order's segments are whole blocks");
-// Pairs whose overlaps are computed together (intersect_convex_batch) before their forces.
+// Pairs for the vector lanes whose overlaps are computed together (intersect_convex_batch)
+// before their forces; a chunk holds at most as many again for the general path.
 constexpr std::size_t kOverlapChunk = 32;
+constexpr std::size_t kChunkCapacity = 2 * kOverlapChunk;
 // Grains whose rotations the predictor forms together (sincos_block).
 constexpr std::ptrdiff_t kRotationBlock = 64;
 
@@ -325,35 +327,50 @@ void World::contacts_stage(bool step_path) {
   // through the interface cost the step ~2-3 %); another law goes through the interface.
   // The same operations either way.
   const auto sweep = [&](const auto& law) {
-    // Block b of the segment that starts at pair `home`.
-    const auto block = [&](std::size_t b, std::size_t home) {
+    // The blocks [b0, b1) of one segment, whose first pair is `home`. Their pairs go through
+    // the kernel in chunks (intersect_convex_batch, eight per vector pass, bit-identical to
+    // intersect_convex pair by pair), then through the law pair by pair in key order. A
+    // chunk runs across the blocks of its segment and holds kOverlapChunk pairs for the
+    // lanes (and any for the general path) so that only the segment's last pass has empty
+    // lanes; the sums stay per block, each in key order.
+    const auto segment = [&](std::size_t b0, std::size_t b1) {
+      const std::size_t home = b0 * kBlock, stop = std::min(np, b1 * kBlock);
+      std::size_t sb = b0;  // the block of the running sums
       BlockSums s;
-      const std::size_t end = std::min(np, (static_cast<std::size_t>(b) + 1) * kBlock);
-      // Overlaps of a chunk of the block's pairs first, eight per vector pass (bit-identical
-      // to intersect_convex pair by pair), then the contact law pair by pair in key order.
-      OverlapQuery query[kOverlapChunk];
-      Overlap overlap[kOverlapChunk];
-      bool overlapping[kOverlapChunk];
-      std::uint32_t index[kOverlapChunk];
-      for (std::size_t c0 = static_cast<std::size_t>(b) * kBlock; c0 < end;) {
+      const auto close_sums = [&](std::size_t next) {
+        blocks_[sb].en = s.en;
+        blocks_[sb].et = s.et;
+        blocks_[sb].fric = s.fric;
+        s = BlockSums{};
+        sb = next;
+      };
+      OverlapQuery query[kChunkCapacity];
+      Overlap overlap[kChunkCapacity];
+      bool overlapping[kChunkCapacity];
+      std::uint32_t index[kChunkCapacity];
+      for (std::size_t c0 = home; c0 < stop;) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
         // step that formed its proof left it, not in contact and without history, which
         // is what the kernel would find again ("Pairs proven apart").
-        std::size_t nq = 0, c1 = c0;
-        for (; c1 < end && nq < kOverlapChunk; ++c1) {
+        std::size_t nq = 0, for_lanes = 0, c1 = c0;
+        for (; c1 < stop && for_lanes < kOverlapChunk && nq < kChunkCapacity; ++c1) {
           const std::uint32_t i = PairList::first(pairs.key(c1)), j = PairList::second(pairs.key(c1));
           if (leave_out && apart_.left_out(c1, i, j)) {
-            ++s.left_apart;
+            ++blocks_[c1 / kBlock].left_apart;
             continue;
           }
           index[nq] = static_cast<std::uint32_t>(c1);
-          query[nq++] = {grains.world(i), grains.world(j)};
+          query[nq] = {grains.world(i), grains.world(j)};
+          for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
+          ++nq;
         }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
-        intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping);
+        intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes);
         c0 = c1;
         for (std::size_t q = 0; q < nq; ++q) {
           const std::size_t p = index[q];
+          const std::size_t b = p / kBlock;
+          if (b != sb) close_sums(b);
           const std::uint32_t i = PairList::first(pairs.key(p));
           const std::uint32_t j = PairList::second(pairs.key(p));
           const Overlap& ov = overlap[q];
@@ -393,11 +410,11 @@ void World::contacts_stage(bool step_path) {
           if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
         }
       }
-      blocks_[b] = s;
+      close_sums(b1);
     };
     for_blocks(static_cast<std::ptrdiff_t>(ns), parallel(), stealing_, [&](std::ptrdiff_t seg) {
       const std::size_t b0 = static_cast<std::size_t>(seg) * seg_blocks, b1 = std::min(nb, b0 + seg_blocks);
-      for (std::size_t b = b0; b < b1; ++b) block(b, b0 * kBlock);
+      segment(b0, b1);
     });
   };
   if (const auto* paper_law = dynamic_cast<const CoulombSpringLaw*>(law_.get()))
@@ -418,8 +435,12 @@ void World::contacts_stage(bool step_path) {
     total.et += s.et;
     total.fric += s.fric;
     total.left_apart += s.left_apart;
+    total.lanes.passes += s.lanes.passes;
+    total.lanes.pairs += s.lanes.pairs;
   }
   profile.pairs_left_apart += total.left_apart;
+  profile.lanes.passes += total.lanes.passes;
+  profile.lanes.pairs += total.lanes.pairs;
   energies.elastic_normal = total.en;
   energies.elastic_tangential = total.et;
   energies.dissipated_friction += total.fric;

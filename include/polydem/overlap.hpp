@@ -23,6 +23,8 @@
 //     p1, p2 = the two crossing points when there are exactly two; otherwise
 //              centroid -/+ (L/2) * t with t = perp(normal).
 // Degenerate rules (collinear edges, touching, vertex on edge) are in docs/geometry.md.
+#include <cstddef>
+#include <cstdint>
 #include <span>
 
 #include "polydem/vec2.hpp"
@@ -64,6 +66,11 @@ struct OverlapQuery {
   std::span<const Vec2> a, b;
 };
 
+/// Whether intersect_convex_batch gives a pair of polygons with n and m vertices to its
+/// vector lanes (when it has them, detail::overlap_batch_lanes); others go to
+/// intersect_convex one by one. Callers that fill the lanes in chunks count with it.
+constexpr bool fits_overlap_lanes(std::size_t n, std::size_t m) { return n >= 3 && m >= 3 && n <= 8 && m <= 8; }
+
 /// intersect_convex on each pair of `q`: hit[k] and out[k] are, bit for bit, what
 /// intersect_convex(q[k].a, q[k].b, out[k]) returns and writes (tested). On AVX-512 it
 /// evaluates eight pairs per pass, one pair per vector lane, so that the long dependency
@@ -73,7 +80,14 @@ struct OverlapQuery {
 /// short chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
 /// Returns how many pairs the vector lanes settled (0 without the lanes: see
 /// detail::overlap_batch_lanes): a figure for tests and benchmarks, not part of the result.
-std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit);
+/// With `lanes`, adds the eight-lane passes run and the pairs given to them: a pass that
+/// does not fill its lanes costs as much as a full one, so callers count how full they
+/// keep them (World::contacts_stage, StepProfile).
+struct OverlapLaneCounts {
+  std::uint64_t passes = 0, pairs = 0;
+};
+std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit,
+                                   OverlapLaneCounts* lanes = nullptr);
 
 /// Reference implementation: the robust path intersect_convex falls back to (clipped-edge
 /// Green sums over both boundaries, O(n m), no boundary topology). Same contract and the

@@ -43,6 +43,9 @@ struct StepProfile {
   std::uint64_t steps = 0;
   /// Pairs the contacts stage left out as proven apart (ApartPairs), summed over the steps.
   std::uint64_t pairs_left_apart = 0;
+  /// The overlap kernel's eight-lane passes and the pairs they held (intersect_convex_batch),
+  /// summed over the steps: 8 passes - pairs is the number of empty lanes.
+  OverlapLaneCounts lanes;
 };
 
 /// One contact as recorded for outputs (only on steps where recording is asked for).
@@ -152,6 +155,7 @@ class World {
   struct BlockSums {
     double en = 0, et = 0, damp = 0, fric = 0;
     std::uint64_t left_apart = 0;
+    OverlapLaneCounts lanes;
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
