@@ -536,6 +536,7 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
+  POLYDEM_SKIP_WITHOUT_THREADS();
   // The damping sweep (its stages' units), the contact forces (home segments, then the
   // late pairs in the accumulate stage) and the energy sums run on the OpenMP threads
   // here; the state, the viscous forces and the books must not change. The default
@@ -601,9 +602,8 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
 }
 
 TEST(Damping, BlocksTakenOverFromASlowThreadGiveTheSameBits) {
-#ifndef POLYDEM_HAVE_OPENMP
-  GTEST_SKIP() << "built without OpenMP";
-#else
+  POLYDEM_SKIP_WITHOUT_THREADS();
+#ifdef POLYDEM_HAVE_OPENMP
   // Tail stealing (tail_stealing.hpp): one thread of two is held back at the start of each
   // stealing loop (the contacts stage, every damping stage, the per-grain passes), so the
   // other takes over its blocks. Whoever runs a block, the state, the viscous forces and

@@ -72,6 +72,7 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
 }  // namespace
 
 TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
+  POLYDEM_SKIP_WITHOUT_THREADS();
   const std::uint64_t h1 = settle_hash(1, 7, 3000);
   const std::uint64_t h2 = settle_hash(2, 7, 3000);
   const std::uint64_t h1again = settle_hash(1, 7, 3000);

@@ -15,6 +15,7 @@
 
 #include "polydem/input_error.hpp"
 #include "polydem/scene.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace polydem;
@@ -240,6 +241,7 @@ TEST(Cli, BadInputExitsWith2AndLeavesOutputsUntouched) {
 }
 
 TEST(Cli, SameSceneSameHashWhateverTheThreadCount) {
+  POLYDEM_SKIP_WITHOUT_THREADS();
   const fs::path dir = temp_dir("hash");
   const std::string scene = (fs::path(POLYDEM_SOURCE_DIR) / "examples" / "collision.toml").string();
   auto hash_of = [&](const std::string& sub, int threads) {

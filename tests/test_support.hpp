@@ -64,6 +64,17 @@ inline Material damped_material(double kn, double mu, double& ts) {
   return m;
 }
 
+/// Whether the build runs OpenMP threads. Without them every "thread count" runs on one
+/// thread, so a comparison of thread counts could not fail: such tests skip
+/// (POLYDEM_SKIP_WITHOUT_THREADS), and those that check more skip only that part.
+#ifdef POLYDEM_HAVE_OPENMP
+inline constexpr bool kHaveThreads = true;
+#define POLYDEM_SKIP_WITHOUT_THREADS() static_cast<void>(0)
+#else
+inline constexpr bool kHaveThreads = false;
+#define POLYDEM_SKIP_WITHOUT_THREADS() GTEST_SKIP() << "built without OpenMP: one thread only"
+#endif
+
 /// OpenMP's thread count for a scope, restored at its end (also when an assertion leaves
 /// the test early), so that one test cannot change the threads of the next.
 class ThreadCount {
