@@ -643,8 +643,8 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
   std::size_t k = 0, settled = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
   if (detail::overlap_batch_lanes()) {
-    // Eight-lane passes over the pairs with 3..8 vertices each; others, and the tail
-    // that does not fill eight lanes, go to intersect_convex.
+    // Eight-lane passes over the pairs with 3..8 vertices each (the last one padded);
+    // others go to intersect_convex.
     OverlapQuery lanes[kLanes];
     Overlap* lane_out[kLanes];
     bool* lane_hit[kLanes];

@@ -29,7 +29,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 constexpr std::size_t kBlock = 256;
 static_assert(ContactSchedule::kSegmentBlock == kBlock, "the force order's segments are whole blocks");
 // Pairs for the vector lanes whose overlaps are computed together (intersect_convex_batch)
-// before their forces; a chunk holds at most as many again for the general path.
+// before their forces; a chunk holds at most as many again for the general path (more than
+// 8 vertices: 5 % of the pairs of the benchmark packings).
 constexpr std::size_t kOverlapChunk = 32;
 constexpr std::size_t kChunkCapacity = 2 * kOverlapChunk;
 // Grains whose rotations the predictor forms together (sincos_block).
@@ -331,8 +332,10 @@ void World::contacts_stage(bool step_path) {
     // the kernel in chunks (intersect_convex_batch, eight per vector pass, bit-identical to
     // intersect_convex pair by pair), then through the law pair by pair in key order. A
     // chunk runs across the blocks of its segment and holds kOverlapChunk pairs for the
-    // lanes (and any for the general path) so that only the segment's last pass has empty
-    // lanes; the sums stay per block, each in key order.
+    // lanes (and any for the general path, up to kChunkCapacity in all) so that only the
+    // segment's last pass has empty lanes (and a chunk filled up by the general path's
+    // pairs, where more than half of them take it); the sums stay per block, each in key
+    // order.
     const auto segment = [&](std::size_t b0, std::size_t b1) {
       const std::size_t home = b0 * kBlock, stop = std::min(np, b1 * kBlock);
       std::size_t sb = b0;  // the block of the running sums

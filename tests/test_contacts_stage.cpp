@@ -1,8 +1,9 @@
 // The contacts stage's use of the overlap kernel's vector lanes (World::contacts_stage,
-// intersect_convex_batch): what it gives the lanes and how full it keeps them. The
-// results themselves are the kernel's, pair by pair (tests/test_overlap.cpp), and the
-// same whatever the chunks (the thread and leave-out comparisons of test_apart_pairs.cpp
-// and test_determinism.cpp, whose chunks differ).
+// intersect_convex_batch): what it gives the lanes, how full it keeps them, and its
+// energy books over chunks that run across blocks. The overlaps themselves are the
+// kernel's, pair by pair (tests/test_overlap.cpp), and the state is the same whatever the
+// chunks (the thread and leave-out comparisons of test_apart_pairs.cpp and
+// test_determinism.cpp, whose chunks differ).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -43,15 +44,11 @@ TEST(OverlapLanes, TheBatchCountsItsPassesAndThePairsItGaveThem) {
   EXPECT_FALSE(fits_overlap_lanes(6, 2));
 }
 
-// A square lattice of slightly overlapping grains, hexagons with a 12-gon every eleventh
-// grain: a sixth or so of the pairs take the general path, and the pairs (~1800) fill
-// several blocks of the contacts stage. On one thread the stage fills every pass of the
-// lanes but the step's last: the chunks count the pairs for the lanes and run across the
-// blocks. (Chunks of a fixed number of pairs left ~5 % of the lanes empty at 400 grains,
-// 0.3 % now: docs/performance.md, "Full lanes".)
-TEST(OverlapLanes, OneThreadLeavesLanesEmptyOnlyInTheStepsLastPass) {
-  if (!detail::overlap_batch_lanes()) GTEST_SKIP() << "no AVX-512 lanes: the batch is the pair-by-pair loop";
-  test::ThreadCount team(1);
+namespace {
+
+// A square lattice of slightly overlapping free grains, 30 x 30: hexagons with a 12-gon
+// every eleventh grain.
+World lattice() {
   const Material m = test::elastic_material(1e8, 0.3);
   const double r = 1e-3, spacing = 2.15e-3;  // circumradius 1.1 r: neighbours along x overlap by 0.05 r
   Grains g;
@@ -64,7 +61,21 @@ TEST(OverlapLanes, OneThreadLeavesLanesEmptyOnlyInTheStepsLastPass) {
     }
   WorldSettings ws;
   ws.dt = dt;
-  World w(std::move(g), {m}, ws);
+  return World(std::move(g), {m}, ws);
+}
+
+}  // namespace
+
+// A square lattice of slightly overlapping grains, hexagons with a 12-gon every eleventh
+// grain: a sixth or so of the pairs take the general path, and the pairs (~1330) fill
+// six blocks of the contacts stage. On one thread the stage fills every pass of the
+// lanes but the step's last: the chunks count the pairs for the lanes and run across the
+// blocks. (Chunks of a fixed number of pairs left ~5 % of the lanes empty at 400 grains,
+// 0.3 % now: docs/performance.md, "Full lanes".)
+TEST(OverlapLanes, OneThreadLeavesLanesEmptyOnlyInTheStepsLastPass) {
+  if (!detail::overlap_batch_lanes()) GTEST_SKIP() << "no AVX-512 lanes: the batch is the pair-by-pair loop";
+  test::ThreadCount team(1);
+  World w = lattice();
   const int steps = 4;
   const OverlapLaneCounts before = w.profile.lanes;  // the constructor's forces
   std::uint64_t evaluated = 0;
@@ -82,4 +93,28 @@ TEST(OverlapLanes, OneThreadLeavesLanesEmptyOnlyInTheStepsLastPass) {
   // At most the last pass of each step has empty lanes.
   EXPECT_LE(8 * passes - in_lanes, 7u * steps);
   EXPECT_GE(8 * passes, in_lanes);
+}
+
+// The stage's energy books are sums over its blocks of pairs, each formed in key order
+// (across the blocks of a chunk on one thread): whatever the chunks, the stored elastic
+// energy is the sum of the contacts' own, 1/2 k_n dx_n^2 + 1/2 k_t dx_t^2 (the law's),
+// to round-off. A block's sums run on into the next, or lost, would miss by whole blocks.
+TEST(ContactsStage, TheEnergyBooksAreTheSumsOfTheContacts) {
+  test::ThreadCount team(1);
+  World w = lattice();
+  w.run(3);
+  w.record_contacts = true;
+  w.step();
+  ASSERT_GT(w.pairs.size(), 4u * 256u) << "pairs over several blocks";
+  ASSERT_GT(w.records.size(), 4u * 256u / 2);
+  const ContactParams& p = w.materials()[0].contact;
+  long double en = 0.0L, et = 0.0L;
+  for (const ContactRecord& r : w.records) {
+    en += 0.5L * p.kn * r.overlap.depth * r.overlap.depth;
+    et += 0.5L * static_cast<long double>(r.result.ft) * r.result.ft / p.kt;
+  }
+  EXPECT_GT(en, 0.0L);
+  EXPECT_NEAR(w.energies.elastic_normal / static_cast<double>(en), 1.0, 1e-12);
+  EXPECT_GT(et, 0.0L);
+  EXPECT_NEAR(w.energies.elastic_tangential / static_cast<double>(et), 1.0, 1e-12);
 }

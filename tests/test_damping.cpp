@@ -422,6 +422,7 @@ TEST(Damping, RegionsGiveTheBitsOfTheColourOrder) {
   ASSERT_GT(r0, 0.0);
   for (std::size_t region : {std::size_t(64), std::size_t(160)})
     for (int threads : {1, 2}) {
+      if (threads > 1 && !test::kHaveThreads) continue;  // it would be the one-thread case again
       SCOPED_TRACE("region grains " + std::to_string(region) + ", threads " + std::to_string(threads));
       Grains g1 = w.grains;
       PairList p1 = w.pairs;
@@ -536,7 +537,6 @@ TEST(Damping, ScheduleFollowsEveryChangeOfTheKeys) {
 }
 
 TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
-  POLYDEM_SKIP_WITHOUT_THREADS();
   // The damping sweep (its stages' units), the contact forces (home segments, then the
   // late pairs in the accumulate stage) and the energy sums run on the OpenMP threads
   // here; the state, the viscous forces and the books must not change. The default
@@ -596,6 +596,7 @@ TEST(Damping, OneAndTwoThreadsGiveTheSameBits) {
                                           std::bit_cast<std::uint64_t>(w.energies.kinetic_rotational)};
     };
     const auto one = run(1);
+    if (!test::kHaveThreads) continue;  // "two threads" would be one: only run(1)'s checks
     const auto two = run(2);
     for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k], two[k]) << "value " << k;
   }
@@ -720,6 +721,7 @@ TEST(Damping, FetchingAheadChangesNoBit) {
   const auto ref = run(never, 1, true);
   for (int threads : {1, 2})
     for (bool lanes : {true, false}) {
+      if (threads > 1 && !test::kHaveThreads) continue;  // it would be the one-thread case again
       EXPECT_EQ(run(0, threads, lanes), ref) << threads << " threads, lanes " << lanes;
       EXPECT_EQ(run(never, threads, lanes), ref) << threads << " threads, lanes " << lanes;
     }

@@ -45,6 +45,9 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
   World w(std::move(g), {m}, ws);
   w.run(static_cast<std::uint64_t>(steps));
   EXPECT_GT(w.pairs.active_count(), 50u);
+  // Pairs over more than one of the contacts stage's blocks (256 pairs), whose sums the
+  // threads form apart and one thread across them in a run (World::contacts_stage).
+  EXPECT_GT(w.pairs.size(), 256u);
   EXPECT_GT(w.broadphase.rebuild_count(), 2u);
   EXPECT_GT(w.energies.work_external, 0.0);  // gravity has done work on the falling grains
   // The books close (Energies::balance) to the integrator's drift through the impacts at
@@ -72,11 +75,10 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
 }  // namespace
 
 TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
-  POLYDEM_SKIP_WITHOUT_THREADS();
   const std::uint64_t h1 = settle_hash(1, 7, 3000);
-  const std::uint64_t h2 = settle_hash(2, 7, 3000);
   const std::uint64_t h1again = settle_hash(1, 7, 3000);
   EXPECT_EQ(h1, h1again);
-  EXPECT_EQ(h1, h2);
+  // (Without OpenMP "two threads" would be one: nothing to compare.)
+  if (test::kHaveThreads) EXPECT_EQ(h1, settle_hash(2, 7, 3000));
   EXPECT_NE(h1, settle_hash(1, 8, 3000)) << "a different seed must give a different state";
 }
