@@ -199,7 +199,9 @@ TEST(ApartPairs, LeavingThemOutGivesTheBitsOfTheKernelOnEveryPair) {
   EXPECT_GT(out.left_apart, all.pair_steps / 10);
   EXPECT_EQ(out.hash, all.hash);
   // On two threads too (each block's pairs proven apart by the thread that runs it).
-  if (test::kHaveThreads) EXPECT_EQ(fall(2, true, 2500).hash, all.hash);
+  if (test::kHaveThreads) {
+    EXPECT_EQ(fall(2, true, 2500).hash, all.hash);
+  }
 }
 
 namespace {

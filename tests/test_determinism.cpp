@@ -79,6 +79,8 @@ TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
   const std::uint64_t h1again = settle_hash(1, 7, 3000);
   EXPECT_EQ(h1, h1again);
   // (Without OpenMP "two threads" would be one: nothing to compare.)
-  if (test::kHaveThreads) EXPECT_EQ(h1, settle_hash(2, 7, 3000));
+  if (test::kHaveThreads) {
+    EXPECT_EQ(h1, settle_hash(2, 7, 3000));
+  }
   EXPECT_NE(h1, settle_hash(1, 8, 3000)) << "a different seed must give a different state";
 }

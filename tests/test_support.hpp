@@ -69,11 +69,13 @@ inline Material damped_material(double kn, double mu, double& ts) {
 /// (POLYDEM_SKIP_WITHOUT_THREADS), and those that check more skip only that part.
 #ifdef POLYDEM_HAVE_OPENMP
 inline constexpr bool kHaveThreads = true;
-#define POLYDEM_SKIP_WITHOUT_THREADS() static_cast<void>(0)
 #else
 inline constexpr bool kHaveThreads = false;
-#define POLYDEM_SKIP_WITHOUT_THREADS() GTEST_SKIP() << "built without OpenMP: one thread only"
 #endif
+#define POLYDEM_SKIP_WITHOUT_THREADS() \
+  if (::polydem::test::kHaveThreads) { \
+  } else                               \
+    GTEST_SKIP() << "built without OpenMP: one thread only"
 
 /// OpenMP's thread count for a scope, restored at its end (also when an assertion leaves
 /// the test early), so that one test cannot change the threads of the next.
