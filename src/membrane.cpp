@@ -580,11 +580,17 @@ Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const st
   return *Builder(world_vertices, offsets, options).run();
 }
 
+void membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,
+                        std::span<const std::uint32_t> offsets, std::vector<Vec2>& out) {
+  out.clear();
+  for (const MembraneVertex& v : membrane.vertices) out.push_back(world_vertices[offsets[v.grain] + v.vertex]);
+}
+
 std::vector<Vec2> membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,
                                      std::span<const std::uint32_t> offsets) {
   std::vector<Vec2> out;
   out.reserve(membrane.vertices.size());
-  for (const MembraneVertex& v : membrane.vertices) out.push_back(world_vertices[offsets[v.grain] + v.vertex]);
+  membrane_positions(membrane, world_vertices, offsets, out);
   return out;
 }
 

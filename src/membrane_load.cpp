@@ -161,7 +161,7 @@ void MembraneLoad::apply(World& w) {
     if (!encloses(w)) build(w, t, step);
   }
   Grains& g = w.grains;
-  pos_ = positions(w);
+  membrane_positions(membrane_, g.world_vertices, g.vert_offset, pos_);
   force_.assign(pos_.size(), Vec2{});
   membrane_forces(pos_, sigma1, sigma3, force_);  // Eq. (4)
   // Only the centres of the grains carrying the membrane are read.

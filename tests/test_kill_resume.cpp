@@ -168,32 +168,49 @@ nlohmann::json results_of(const fs::path& summary) {
 /// Kills `base` at `delays` (seconds from each start) in turn, restarting after each kill,
 /// checks the files after every kill, then lets the last restart finish. Returns its log.
 /// `restart(base, out)` gives the command of every start after the first.
+///
+/// The delays are fractions of an uninterrupted run timed under the host's load of that
+/// moment; if the host speeds up, every start may finish before its kill, and the final
+/// comparison would prove nothing. Then the whole sequence is run again from an empty
+/// directory with delays half as long (at most kAttempts times): whether a kill lands
+/// depends on timing, what is asserted after each does not.
 using Restart = std::function<std::vector<std::string>(const std::vector<std::string>&, const fs::path&)>;
 fs::path kill_and_restart(const std::vector<std::string>& base, const fs::path& out, const std::vector<double>& delays,
                           const Restart& restart, const std::string& label) {
+  constexpr int kAttempts = 4;
   const fs::path dir = out.parent_path();
   const bool needs_resume_flag = static_cast<bool>(restart);
   int k = 0, landed = 0;
   auto args_now = [&] { return k == 0 || !needs_resume_flag ? base : restart(base, out); };
-  for (double d : delays) {
-    const bool had_ckpt = fs::exists(out / "checkpoint.bin") || fs::exists(out / "state.ckpt");
-    const Outcome o = launch(args_now(), dir / (label + "_kill" + std::to_string(k) + ".log"), d);
-    const Integrity n = fs::exists(out) ? check_integrity(out) : Integrity{};
-    std::cout << "[ info ] " << label << " kill " << k << " after " << d << " s: "
-              << (o.killed ? "killed" : "had exited (" + std::to_string(o.exit_code) + ")")
-              << (!needs_resume_flag ? "" : had_ckpt ? ", started from a checkpoint" : ", started fresh") << "; files: "
-              << n.checkpoints
-              << " checkpoints, " << n.json << " json, " << n.csv << " csv, " << n.vtk << " vtk, " << n.partial
-              << " partial, " << n.temporary << " temporary\n";
-    if (!o.killed) {
-      EXPECT_EQ(o.exit_code, 0) << "exited before the kill, but not cleanly";
+  double scale = 1.0;
+  for (int attempt = 0; attempt < kAttempts && landed == 0; ++attempt, scale *= 0.5) {
+    if (attempt > 0) {
+      std::cout << "[ info ] " << label << ": no kill landed (the host got faster); again from an empty "
+                << out.filename().string() << " with delays x" << scale << "\n";
+      fs::remove_all(out);
+      k = 0;
     }
-    landed += o.killed;
-    ++k;
+    for (double d0 : delays) {
+      const double d = d0 * scale;
+      const bool had_ckpt = fs::exists(out / "checkpoint.bin") || fs::exists(out / "state.ckpt");
+      const Outcome o = launch(args_now(), dir / (label + "_kill" + std::to_string(k) + ".log"), d);
+      const Integrity n = fs::exists(out) ? check_integrity(out) : Integrity{};
+      std::cout << "[ info ] " << label << " kill " << k << " after " << d
+                << " s: " << (o.killed ? "killed" : "had exited (" + std::to_string(o.exit_code) + ")")
+                << (!needs_resume_flag ? ""
+                    : had_ckpt         ? ", started from a checkpoint"
+                                       : ", started fresh")
+                << "; files: " << n.checkpoints << " checkpoints, " << n.json << " json, " << n.csv << " csv, " << n.vtk
+                << " vtk, " << n.partial << " partial, " << n.temporary << " temporary\n";
+      if (!o.killed) {
+        EXPECT_EQ(o.exit_code, 0) << "exited before the kill, but not cleanly";
+      }
+      landed += o.killed;
+      ++k;
+    }
   }
-  // Every delay is below the uninterrupted duration, so kills do land; if none did, the
-  // comparison below would prove nothing.
-  EXPECT_GT(landed, 0) << "no kill landed";
+  // Without a kill that landed the comparison below would prove nothing.
+  EXPECT_GT(landed, 0) << "no kill landed in " << kAttempts << " attempts";
   const fs::path log = dir / (label + "_final.log");
   const Outcome o = launch(args_now(), log);
   EXPECT_EQ(o.exit_code, 0) << slurp(log);

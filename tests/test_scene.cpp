@@ -297,7 +297,7 @@ TEST(Scene, MutatedExamplesLoadOrFailWithInputError) {
           case 1: t.erase(pos, 1 + next() % 8); break;
           default: t.insert(pos, 1, alphabet[next() % (sizeof(alphabet) - 1)]);
         }
-        if (t.empty()) t = "x";
+        if (t.empty()) t.push_back('x');  // (not t = "x": a GCC 12 -Wrestrict false positive)
       }
       try {
         const Scene s = load_scene_from_string(t, e.path().string());

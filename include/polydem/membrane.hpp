@@ -70,6 +70,9 @@ Membrane build_membrane(std::span<const Vec2> world_vertices, std::span<const st
 /// World positions of the membrane vertices, in membrane order.
 std::vector<Vec2> membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,
                                      std::span<const std::uint32_t> offsets);
+/// The same into `out` (its storage reused: the membrane load calls it every step).
+void membrane_positions(const Membrane& membrane, std::span<const Vec2> world_vertices,
+                        std::span<const std::uint32_t> offsets, std::vector<Vec2>& out);
 
 /// Signed area enclosed by a closed polygon (positive when counter-clockwise).
 /// Computed about the first vertex to limit round-off for polygons far from the origin.
