@@ -25,7 +25,7 @@ polydem::cli::RegisterCommand reg{{"generate", "Generate a Voronoi sample file (
   sub.add_option("--ny", o->v.ny, "Lattice cells in y")->capture_default_str();
   sub.add_option("--width", o->v.width, "Sample width [m]")->capture_default_str();
   sub.add_option("--height", o->v.height, "Sample height [m]")->capture_default_str();
-  sub.add_option("--seed", o->v.seed, "Random seed")->capture_default_str();
+  sub.add_option("--seed", o->v.seed, "Random seed")->check(polydem::cli::unsigned_integer())->capture_default_str();
   sub.add_option("--subcell", o->v.subcell, "Relative size of the sub-cell holding each point, (0, 1]")
       ->capture_default_str();
   sub.add_option("--shrink", o->v.shrink, "Scale each grain about its centroid, (0, 1]")->capture_default_str();

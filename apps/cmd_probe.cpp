@@ -139,6 +139,7 @@ cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one 
   return cli::Runner([o] {
     ExperimentConfig cfg = load_experiment(o->file);
     if (o->directions > 0) cfg.probes.directions = o->directions;
+    std::unique_ptr<Specimen> given = cli::read_from_specimen(o->from, cfg);  // before DIR is touched
     cli::open_unit_output(*o, o->resume);
     std::unique_ptr<Specimen> base;
     return cli::with_crash_report(o->output, cfg, base, [&] {
@@ -146,8 +147,7 @@ cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one 
       cli::start_stoppable(o->output, cfg);
       try {
         base = cli::unit_base_state(*o, o->resume, cfg, nullptr, [&] {
-          return !o->from.empty() ? restore_specimen(read_checkpoint(o->from), cfg, o->from)
-                                  : cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
+          return given ? std::move(given) : cli::prepare_state(cfg, cfg.probes.q_over_p, o->quiet);
         });
         const int jobs = o->jobs > 0 ? o->jobs : cli::default_jobs();
         const double p = 0.5 * (base->membrane->sigma1 + base->membrane->sigma3);

@@ -59,6 +59,7 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
   return cli::Runner([o] {
     ExperimentConfig cfg = load_experiment(o->file);
     if (o->directions > 0) cfg.reload.directions = o->directions;
+    std::unique_ptr<Specimen> given = cli::read_from_specimen(o->from, cfg);  // before DIR is touched
     cli::open_unit_output(*o, o->resume);
     std::unique_ptr<Specimen> base;
     return cli::with_crash_report(o->output, cfg, base, [&] {
@@ -70,7 +71,7 @@ cli::RegisterCommand reg{{"reload", "Load-unload-reload test: reloads in N direc
         const double dpu = cfg.reload.unload_over_p * p0;
         nlohmann::json states;
         base = cli::unit_base_state(*o, o->resume, cfg, &states, [&]() -> std::unique_ptr<Specimen> {
-          if (!o->from.empty()) return restore_specimen(read_checkpoint(o->from), cfg, o->from);
+          if (given) return std::move(given);
           base = cli::prepare_state(cfg, 0.0, o->quiet);  // held by `base` for a crash report
           // Axial loading at constant sigma3 = p0 (dp = dq), then unloading along the same line.
           const StressPoint loaded = StressPoint::from_pq(p0 + q1, q1);

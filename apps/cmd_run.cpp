@@ -34,12 +34,13 @@ polydem::cli::RegisterCommand reg{{"run", "Run a scene file (TOML, docs/scene-fo
   sub.add_flag("-q,--quiet", o->quiet, "Print only the final state hash");
   sub.add_flag("-f,--force", o->force, "Write into an output directory that holds an earlier run");
   sub.add_option("--checkpoint-every", o->checkpoint_every,
-                 "Write DIR/checkpoint.bin every N steps and at the end (the previous one is kept as .prev)");
+                 "Write DIR/checkpoint.bin every N steps and at the end (the previous one is kept as .prev)")
+      ->check(polydem::cli::unsigned_integer());
   sub.add_flag("--resume", o->resume,
                "Continue the run in DIR from DIR/checkpoint.bin (same scene); the result is bit-identical to an "
                "uninterrupted run");
   // Testing only: stop after step K as if killed with SIGKILL (no final checkpoint), exit 137.
-  sub.add_option("--stop-after-steps", o->stop_after_steps)->group("");
+  sub.add_option("--stop-after-steps", o->stop_after_steps)->check(polydem::cli::unsigned_integer())->group("");
   return polydem::cli::Runner([o] {
     const polydem::Scene scene = polydem::load_scene(o->scene);  // validates everything first
     polydem::RunOptions ro;

@@ -11,6 +11,8 @@
 //
 // Errors: throw polydem::InputError for bad input (exit 2) and let
 // polydem::SimulationError propagate (exit 3); main.cpp prints them.
+#include <cerrno>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <vector>
@@ -40,6 +42,21 @@ struct RegisterCommand {
 inline std::string& command_line() {
   static std::string s;
   return s;
+}
+
+/// For an option read into an unsigned integer (a count of steps, a seed): digits only.
+/// CLI11 2.1 reads "-1" as 2^64 - 1 and a number beyond 2^64 as 2^64 - 1, both silently.
+inline CLI::Validator unsigned_integer() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+          return "'" + s + "' is not a whole number >= 0";
+        errno = 0;
+        (void)std::strtoull(s.c_str(), nullptr, 10);
+        if (errno == ERANGE) return "'" + s + "' is too large (at most 18446744073709551615)";
+        return "";
+      },
+      "UINT");
 }
 
 /// Exit codes.

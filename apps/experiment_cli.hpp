@@ -89,9 +89,12 @@ struct CheckpointOptions {
 };
 
 inline void add_checkpoint_options(CLI::App& sub, CheckpointOptions& o) {
-  sub.add_option("--checkpoint-every", o.checkpoint_every, "Write DIR/checkpoint.bin every N steps");
+  sub.add_option("--checkpoint-every", o.checkpoint_every, "Write DIR/checkpoint.bin every N steps")
+      ->check(unsigned_integer());
   sub.add_flag("--resume", o.resume, "Continue from DIR/checkpoint.bin");
-  sub.add_option("--stop-after-steps", o.stop_after_steps)->group("");  // testing: behave as if killed
+  sub.add_option("--stop-after-steps", o.stop_after_steps)
+      ->check(unsigned_integer())
+      ->group("");  // testing: behave as if killed
 }
 
 /// Identifies the experiment file in checkpoints and unit files: FNV-1a of its text.
@@ -216,6 +219,16 @@ inline void add_unit_resume_options(CLI::App& sub, bool& resume, std::uint64_t& 
   sub.add_option("--stop-after-units", stop_after_units, "Testing: exit 137 after N units, as if killed")
       ->check(CLI::Range(1, 1 << 30))
       ->group("");
+}
+
+/// The specimen of `--from` (none for an empty name), read and checked against the
+/// experiment (check_specimen_physics) before anything is written into DIR: a damaged or
+/// foreign file must cost an earlier run in DIR neither its units nor its run.json.
+inline std::unique_ptr<Specimen> read_from_specimen(const std::string& file, const ExperimentConfig& cfg) {
+  if (file.empty()) return nullptr;
+  std::unique_ptr<Specimen> s = restore_specimen(read_checkpoint(file), cfg, file);
+  check_specimen_physics(*s, cfg, file);
+  return s;
 }
 
 /// Output directory of a unit command: a new run checks DIR (check_output_dir) and drops

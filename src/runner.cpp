@@ -204,6 +204,17 @@ RunSummary run_scene(const Scene& scene, const RunOptions& options, std::ostream
     throw InputError(file, 0, "run.steps", "the checkpoint was written by a run of " + std::to_string(rs.steps) +
                                                " steps, the scene asks for " + std::to_string(scene.steps));
   World world = restore_world(c, file);
+  if (world.step_count >= rs.start + scene.steps) {
+    // The final checkpoint of a completed run: nothing to continue, and nothing in DIR is
+    // touched (its time series, run.json and frames stay those of the run).
+    if (!options.quiet)
+      log << "the run in " << options.output_dir << " is complete (step " << world.step_count
+          << "): nothing to resume\n";
+    RunSummary done;
+    done.time = world.time;
+    done.hash = state_hash(world);
+    return done;
+  }
   // The time series of the interrupted run are kept beside the new ones.
   for (const char* name : {"energy.csv", "contacts.csv"}) keep_before_resume(options.output_dir, name);
   if (!options.quiet)

@@ -1,9 +1,6 @@
 // Sample file reader and writer, format "polydem-sample 1" (docs/samples.md).
 #include "polydem/sample_io.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -14,6 +11,7 @@
 #include <system_error>
 #include <vector>
 
+#include "polydem/atomic_file.hpp"
 #include "polydem/read_file.hpp"
 
 namespace polydem {
@@ -192,37 +190,12 @@ void write_sample(const Sample& s, const std::string& path) {
     out += '\n';
   }
 
-  const std::string tmp = path + ".tmp";
-  auto sys_fail = [&](const std::string& what) {
-    throw std::runtime_error("write_sample: " + what + " '" + tmp + "': " + std::strerror(errno));
-  };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) sys_fail("cannot create");
-  std::size_t done = 0;
-  while (done < out.size()) {
-    const ssize_t w = ::write(fd, out.data() + done, out.size() - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      ::close(fd);
-      sys_fail("cannot write");
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  if (::fsync(fd) != 0) {
-    ::close(fd);
-    sys_fail("cannot fsync");
-  }
-  if (::close(fd) != 0) sys_fail("cannot close");
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error("write_sample: cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(errno));
-  }
-  // Make the rename durable: fsync the directory (best effort).
-  const std::size_t slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
+  // Atomically (a temporary file renamed onto `path`, removed again on any failure), so
+  // an existing sample is never left half written.
+  try {
+    write_file_atomic(path, out);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("write_sample: ") + e.what());
   }
 }
 

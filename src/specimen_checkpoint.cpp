@@ -1,5 +1,7 @@
 #include "polydem/specimen_checkpoint.hpp"
 
+#include <fmt/format.h>
+
 namespace polydem {
 
 namespace {
@@ -122,6 +124,39 @@ std::unique_ptr<Specimen> restore_specimen(const Checkpoint& c, const Experiment
 std::unique_ptr<Specimen> clone_specimen(const Specimen& s, const ExperimentConfig& cfg) {
   const Checkpoint c = decode_checkpoint(encode_checkpoint(make_specimen_checkpoint(s)), "(in-memory copy)");
   return restore_specimen(c, cfg, "(in-memory copy)");
+}
+
+void check_specimen_physics(const Specimen& s, const ExperimentConfig& cfg, const std::string& file) {
+  const std::vector<Material>& have = s.world.materials();
+  const std::vector<Material>& want = cfg.scene.materials;
+  const std::string why =
+      " (the specimen was made by another experiment: its parameters would be used while the "
+      "outputs report the experiment's)";
+  if (have.size() != want.size())
+    throw InputError(file, 0, "world.materials",
+                     fmt::format("{} material(s), the experiment has {}{}", have.size(), want.size(), why));
+  const auto differ = [&](const std::string& key, double a, double b) {
+    // Exact: the same experiment gives the same bits; any other value is another material.
+    if (!(a == b))
+      throw InputError(file, 0, key, fmt::format("{:.17g} in the specimen, {:.17g} in the experiment{}", a, b, why));
+  };
+  for (std::size_t i = 0; i < have.size(); ++i) {
+    const std::string k = "material[" + std::to_string(i) + "].";
+    differ(k + "density", have[i].density, want[i].density);
+    differ(k + "kn", have[i].contact.kn, want[i].contact.kn);
+    differ(k + "kt", have[i].contact.kt, want[i].contact.kt);
+    differ(k + "mu", have[i].contact.mu, want[i].contact.mu);
+    differ(k + "gamma_n", have[i].contact.gamma_n, want[i].contact.gamma_n);
+    differ(k + "gamma_t", have[i].contact.gamma_t, want[i].contact.gamma_t);
+  }
+  const WorldSettings& a = s.world.settings();
+  const WorldSettings& b = cfg.scene.settings;
+  differ("settings.dt", a.dt, b.dt);
+  differ("settings.gravity.x", a.gravity.x, b.gravity.x);
+  differ("settings.gravity.y", a.gravity.y, b.gravity.y);
+  if (a.contact_law != b.contact_law)
+    throw InputError(file, 0, "settings.contact_law",
+                     "'" + a.contact_law + "' in the specimen, '" + b.contact_law + "' in the experiment" + why);
 }
 
 }  // namespace polydem

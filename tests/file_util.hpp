@@ -17,6 +17,11 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
+/// Writes `bytes` to `p` (replacing it).
+inline void spit(const std::filesystem::path& p, const std::string& bytes) {
+  std::ofstream(p, std::ios::binary) << bytes;
+}
+
 /// Data rows of a CSV text (without the '#' provenance header, which names the command).
 inline std::vector<std::string> csv_rows(const std::string& csv) {
   std::vector<std::string> out;

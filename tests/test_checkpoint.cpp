@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -29,8 +30,7 @@ namespace {
 fs::path temp_dir(const std::string& name) { return polydem::test::fresh_dir("test_checkpoint_tmp", name); }
 
 using polydem::test::slurp;  // file_util.hpp
-
-void spit(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+using polydem::test::spit;
 
 // A 10 x 10 Voronoi sample (shrink 0.9) falling under strong gravity into a box of three
 // fixed grains; mu = 0.1 so that many contacts slide; no damping; dt = 0.02 t_s.
@@ -371,9 +371,18 @@ TEST(Cli, ResumeAfterKillOrSignalGivesTheUninterruptedHash) {
   ASSERT_EQ(sh(exe + "-o " + b + " --checkpoint-every 5000 --resume > " + (dir / "b.log").string()), 0);
   EXPECT_EQ(hash_line(dir / "b.log"), a);
   EXPECT_NE(slurp(dir / "b" / "run.json").find("\"status\": \"completed\""), std::string::npos);
-  // The final checkpoint of a completed run: resuming it changes nothing.
+  // The final checkpoint of a completed run: resuming it changes nothing, neither the
+  // state nor a file of the run (its series were once moved aside and replaced by
+  // headers, and run.json rewritten).
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::directory_iterator(b)) before[e.path().filename().string()] = slurp(e.path());
   ASSERT_EQ(sh(exe + "-o " + b + " --resume > " + (dir / "b2.log").string()), 0);
   EXPECT_EQ(hash_line(dir / "b2.log"), a);
+  std::map<std::string, std::string> after;
+  for (const auto& e : fs::directory_iterator(b)) after[e.path().filename().string()] = slurp(e.path());
+  EXPECT_EQ(after.size(), before.size());
+  for (const auto& [name, text] : before)
+    EXPECT_EQ(after[name], text) << name << " changed by resuming a completed run";
 
   // C: SIGTERM mid-run -> final checkpoint, exit 143; --resume completes it. The signal
   // is sent once run.json exists (the handlers are installed before it is written): a
@@ -397,4 +406,34 @@ TEST(Cli, ResumeAfterKillOrSignalGivesTheUninterruptedHash) {
                " --resume > /dev/null 2>&1"),
             2);
   EXPECT_EQ(sh(exe + "-o " + (dir / "none").string() + " --resume > /dev/null 2>&1"), 2);
+}
+
+// Counts and seeds read into unsigned integers: CLI11 2.1 read "-1" (and any number past
+// 2^64) as 2^64 - 1 without a word. Refused with exit 2, naming the option and the
+// value, before anything is written.
+TEST(Cli, CountsAndSeedsMustBeWholeNumbersAtLeastZero) {
+  const fs::path dir = temp_dir("uint");
+  const std::string exe = std::string(POLYDEM_BINARY_DIR) + "/polydem ";
+  const std::string scene = std::string(POLYDEM_SOURCE_DIR) + "/examples/collision.toml";
+  int k = 0;
+  for (const std::string bad : {"-1", "=-7", " 99999999999999999999", " 1.5", " +3", " ''"}) {
+    const fs::path out = dir / ("out" + std::to_string(k)), log = dir / ("log" + std::to_string(k++));
+    const std::string value = bad[0] == '=' ? bad : " " + bad;
+    EXPECT_EQ(sh(exe + "run " + scene + " -q -o " + out.string() + " --checkpoint-every" + value + " > " +
+                 log.string() + " 2>&1"),
+              2)
+        << bad;
+    EXPECT_NE(slurp(log).find("--checkpoint-every"), std::string::npos) << slurp(log);
+    EXPECT_FALSE(fs::exists(out)) << bad;
+  }
+  const fs::path sample = dir / "sample.toml", log = dir / "seed.log";
+  EXPECT_EQ(sh(exe + "generate --seed -1 -o " + sample.string() + " > " + log.string() + " 2>&1"), 2);
+  EXPECT_NE(slurp(log).find("--seed: '-1'"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(fs::exists(sample));
+  // The largest value is a value.
+  EXPECT_EQ(sh(exe + "generate --nx 2 --ny 2 --seed 18446744073709551615 -o " + sample.string() + " > " + log.string() +
+               " 2>&1"),
+            0)
+      << slurp(log);
+  EXPECT_NE(slurp(sample).find("18446744073709551615"), std::string::npos);
 }

@@ -3,12 +3,14 @@
 #include "experiment_support.hpp"
 #include "file_util.hpp"
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -195,4 +197,64 @@ TEST(ReloadCli, ResultsIndependentOfJobs) {
   // Restarting from the saved reload state gives the same reloads again.
   const fs::path c = run_reload_cli("from", 2, "--from " + (a / "state.ckpt").string());
   EXPECT_EQ(body(a / "reload.csv"), body(c / "reload.csv"));
+}
+
+namespace {
+using polydem::test::spit;
+
+// Every file under `d` (relative path -> content).
+std::map<std::string, std::string> tree(const fs::path& d) {
+  std::map<std::string, std::string> t;
+  for (const auto& e : fs::recursive_directory_iterator(d))
+    if (e.is_regular_file()) t[fs::relative(e.path(), d).string()] = slurp(e.path());
+  return t;
+}
+
+int polydem_rc(const std::string& args, const fs::path& log) {
+  const int rc =
+      std::system((std::string(POLYDEM_BINARY_DIR) + "/polydem " + args + " >" + log.string() + " 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+}  // namespace
+
+// A bad --from (damaged, or made by another experiment) is refused before DIR is touched:
+// `--force` into a finished run's directory once deleted its units and rewrote its
+// run.json before the checkpoint was read; and a state made with another k_n ran with
+// it while the outputs reported the experiment's.
+TEST(ReloadCli, BadFromIsRefusedBeforeTheOutputIsTouched) {
+  const fs::path a = run_reload_cli("jobs2", 2);
+  ASSERT_TRUE(fs::exists(a / "units"));
+  const fs::path d = root() / "bad_from";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const fs::path kept = d / "kept";
+  fs::copy(a, kept, fs::copy_options::recursive);
+  const std::string state = slurp(a / "state.ckpt");
+  const fs::path cut = d / "cut.ckpt";
+  spit(cut, state.substr(0, state.size() / 2));
+  const auto before = tree(kept);
+  for (const char* cmd : {"reload", "probe"}) {
+    const fs::path log = d / (std::string(cmd) + ".log");
+    EXPECT_EQ(polydem_rc(std::string(cmd) + " " + experiment().string() + " -q -j 1 -f -o " + kept.string() +
+                             " --from " + cut.string(),
+                         log),
+              2)
+        << slurp(log);
+    EXPECT_NE(slurp(log).find(cut.string()), std::string::npos) << slurp(log);
+    EXPECT_TRUE(tree(kept) == before) << cmd << ": the refused run changed " << kept;
+  }
+  // Another experiment (k_n doubled): the state's parameters are not the experiment's.
+  const fs::path other = d / "other.toml";
+  std::string text = slurp(experiment());
+  const auto k = text.find("kn = 160e6");
+  ASSERT_NE(k, std::string::npos);
+  spit(other, text.replace(k, 10, "kn = 320e6"));
+  const fs::path log = d / "other.log";
+  EXPECT_EQ(polydem_rc("reload " + other.string() + " -q -j 1 -o " + (d / "other").string() + " --from " +
+                           (a / "state.ckpt").string(),
+                       log),
+            2)
+      << slurp(log);
+  EXPECT_NE(slurp(log).find("material[0].kn"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(fs::exists(d / "other"));
 }

@@ -107,6 +107,25 @@ TEST(SampleIO, OverwriteReplacesFile) {
   EXPECT_EQ(polydem::read_sample(path).grains.size(), 12u);
 }
 
+// A write that cannot complete (here: the name is a directory) throws and leaves no
+// temporary file beside it (the writer once left NAME.tmp behind).
+TEST(SampleIO, FailedWriteLeavesNoTemporaryFile) {
+  const std::filesystem::path dir = std::filesystem::path(temp_path("failed_write"));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "taken.sample");
+  polydem::VoronoiOptions o;
+  o.nx = o.ny = 3;
+  EXPECT_THROW(polydem::write_sample(polydem::generate_voronoi(o), (dir / "taken.sample").string()),
+               std::runtime_error);
+  std::size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    ++entries;
+    EXPECT_EQ(e.path().filename(), "taken.sample");
+  }
+  EXPECT_EQ(entries, 1u);
+  EXPECT_TRUE(std::filesystem::is_directory(dir / "taken.sample"));
+}
+
 TEST(SampleIO, GoodHandWrittenFileAndTrailingBlankLines) {
   const std::string path = temp_path("good.sample");
   write_text(path, kGood + "\n\n");

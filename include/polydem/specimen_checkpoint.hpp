@@ -19,6 +19,12 @@ Checkpoint make_specimen_checkpoint(const Specimen& s, const PathState* path = n
 /// (empty when the checkpoint has none).
 std::unique_ptr<Specimen> restore_specimen(const Checkpoint& c, const ExperimentConfig& cfg, const std::string& file,
                                            std::optional<PathState>* path_out = nullptr);
+/// Throws InputError (naming `file` and the key) when the specimen was made with other
+/// physics than `cfg` would give it: materials (density, k_n, k_t, mu, gamma_n, gamma_t),
+/// time step, gravity or contact law. For a specimen given by the user (`--from`): the
+/// state carries its own parameters, which the run would use while its outputs report
+/// the experiment's.
+void check_specimen_physics(const Specimen& s, const ExperimentConfig& cfg, const std::string& file);
 /// A deep copy through the checkpoint encoding (bit-identical by construction).
 std::unique_ptr<Specimen> clone_specimen(const Specimen& s, const ExperimentConfig& cfg);
 
