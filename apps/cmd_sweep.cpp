@@ -230,11 +230,6 @@ int env_int(const char* name, int def) {
 
 int run_sweep(const SweepOptions& o, MpiSession& mpi) {
   const ExperimentConfig cfg = load_experiment(o.file);
-  // SIGINT/SIGTERM: running units are abandoned at their next step (Interrupted,
-  // run_control.hpp), finished ones are kept; rerunning the same command resumes. The
-  // handlers are in place once DIR/units exists.
-  install_stop_handlers();
-  fs::create_directories(o.output + "/units");
   const std::vector<SweepUnit> units = sweep_units(cfg);
   std::vector<ExperimentConfig> cfgs;
   for (int k = 0; k < cfg.sweep.samples; ++k) cfgs.push_back(sample_config(cfg, k));
@@ -263,6 +258,13 @@ int run_sweep(const SweepOptions& o, MpiSession& mpi) {
       throw InputError("(environment)", 0, "SLURM_ARRAY_TASK_ID",
                        "needs an array --array=0-(K-1) (task id - min in [0, count))");
   }
+  // Nothing is written before the options and the environment are checked (a merge of a
+  // directory without units refuses it without making it). SIGINT/SIGTERM: running units
+  // are abandoned at their next step (Interrupted, run_control.hpp), finished ones are
+  // kept; rerunning the same command resumes. The handlers are in place once DIR/units
+  // exists.
+  install_stop_handlers();
+  fs::create_directories(o.output + "/units");
   std::vector<const SweepUnit*> todo;
   std::size_t mine = 0;
   for (const SweepUnit& u : units)

@@ -161,6 +161,15 @@ TEST_F(SweepCli, StoppedAndResumedEqualsUninterrupted) {
   expect_same_results(out("a"), out("b"));
 }
 
+// Refused options and environments write nothing: the output directory is not made.
+TEST_F(SweepCli, RefusedTaskOrMergeMakesNoDirectory) {
+  EXPECT_EQ(sh(exe() + exp + " -q --task-index 5 --task-count 2 -o " + out("t") + " 2>/dev/null"), 2);
+  EXPECT_EQ(sh("SLURM_ARRAY_TASK_ID=7 SLURM_ARRAY_TASK_COUNT=2 " + exe() + exp + " -q -o " + out("s") + " 2>/dev/null"),
+            2);
+  EXPECT_EQ(sh(exe() + exp + " -q --merge -o " + out("m") + " 2>/dev/null"), 2);  // nothing to merge
+  for (const char* d : {"t", "s", "m"}) EXPECT_FALSE(fs::exists(out(d))) << out(d);
+}
+
 TEST_F(SweepCli, TaskSplitThenMergeEqualsSerial) {
   ASSERT_EQ(sh(exe() + exp + " -q --jobs 2 -o " + out("a")), 0);
   ASSERT_EQ(sh(exe() + exp + " -q --task-index 0 --task-count 2 -o " + out("b")), 0);
