@@ -139,7 +139,7 @@ cli::RegisterCommand reg{{"probe", "Load-unload probes in N directions from one 
   return cli::Runner([o] {
     ExperimentConfig cfg = load_experiment(o->file);
     if (o->directions > 0) cfg.probes.directions = o->directions;
-    std::unique_ptr<Specimen> given = cli::read_from_specimen(o->from, cfg);  // before DIR is touched
+    std::unique_ptr<Specimen> given = cli::read_from_specimen(*o, o->resume, o->from, cfg);  // before DIR is touched
     cli::open_unit_output(*o, o->resume);
     std::unique_ptr<Specimen> base;
     return cli::with_crash_report(o->output, cfg, base, [&] {

@@ -223,9 +223,12 @@ inline void add_unit_resume_options(CLI::App& sub, bool& resume, std::uint64_t& 
 
 /// The specimen of `--from` (none for an empty name), read and checked against the
 /// experiment (check_specimen_physics) before anything is written into DIR: a damaged or
-/// foreign file must cost an earlier run in DIR neither its units nor its run.json.
-inline std::unique_ptr<Specimen> read_from_specimen(const std::string& file, const ExperimentConfig& cfg) {
-  if (file.empty()) return nullptr;
+/// foreign file must cost an earlier run in DIR neither its units nor its run.json. None
+/// either when a resumed run has its base state in DIR (unit_base_state reads that one):
+/// the first run read the file, which may be gone since.
+inline std::unique_ptr<Specimen> read_from_specimen(const ExperimentOptions& o, bool resume, const std::string& file,
+                                                    const ExperimentConfig& cfg) {
+  if (file.empty() || (resume && std::filesystem::exists(o.output + "/state.ckpt"))) return nullptr;
   std::unique_ptr<Specimen> s = restore_specimen(read_checkpoint(file), cfg, file);
   check_specimen_physics(*s, cfg, file);
   return s;

@@ -188,6 +188,17 @@ int apply_threads(const Scene& scene, const RunOptions& options) {
 #endif
 }
 
+namespace {
+// Whether DIR/run.json says the run completed (false when it is missing or unreadable).
+bool run_completed(const std::string& dir) {
+  std::ifstream in(fs::path(dir) / "run.json", std::ios::binary);
+  if (!in) return false;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  const auto it = j.is_object() ? j.find("status") : j.end();
+  return it != j.end() && it->is_string() && it->get<std::string>() == "completed";
+}
+}  // namespace
+
 RunSummary run_scene(const Scene& scene, const RunOptions& options, std::ostream& log) {
   if (!options.resume) {
     check_output_dir(options.output_dir, options.force);
@@ -204,9 +215,11 @@ RunSummary run_scene(const Scene& scene, const RunOptions& options, std::ostream
     throw InputError(file, 0, "run.steps", "the checkpoint was written by a run of " + std::to_string(rs.steps) +
                                                " steps, the scene asks for " + std::to_string(scene.steps));
   World world = restore_world(c, file);
-  if (world.step_count >= rs.start + scene.steps) {
+  if (world.step_count >= rs.start + scene.steps && run_completed(options.output_dir)) {
     // The final checkpoint of a completed run: nothing to continue, and nothing in DIR is
-    // touched (its time series, run.json and frames stay those of the run).
+    // touched (its time series, run.json and frames stay those of the run). A final
+    // checkpoint without "completed" in run.json (a signal in the last step, a kill
+    // before run.json was written) goes on below: zero steps, and run.json completed.
     if (!options.quiet)
       log << "the run in " << options.output_dir << " is complete (step " << world.step_count
           << "): nothing to resume\n";

@@ -1,5 +1,7 @@
 #include "polydem/specimen_checkpoint.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace polydem {
@@ -130,30 +132,36 @@ void check_specimen_physics(const Specimen& s, const ExperimentConfig& cfg, cons
   const std::vector<Material>& have = s.world.materials();
   const std::vector<Material>& want = cfg.scene.materials;
   const std::string why =
-      " (the specimen was made by another experiment: its parameters would be used while the "
-      "outputs report the experiment's)";
+      " (the specimen was made with other parameters than this experiment's: its own would be "
+      "used while the outputs report the experiment's)";
   if (have.size() != want.size())
     throw InputError(file, 0, "world.materials",
                      fmt::format("{} material(s), the experiment has {}{}", have.size(), want.size(), why));
-  const auto differ = [&](const std::string& key, double a, double b) {
-    // Exact: the same experiment gives the same bits; any other value is another material.
-    if (!(a == b))
+  // The values the file gives (density, k_n, k_t, mu, gravity) must be equal. Those that
+  // follow from the sample's mean grain mass through t_s (dt, gamma_n, gamma_t) may differ
+  // by round-off: a sweep's samples, one experiment file with seeds seed + k, have the
+  // same area but their masses summed in another order (sweep.cpp lets these three vary
+  // between samples too); 1e-9 of the value is far above that and far below a change
+  // anyone would make.
+  const auto differ = [&](const std::string& key, double a, double b, double rel) {
+    if (!(std::fabs(a - b) <= rel * std::fabs(b)))
       throw InputError(file, 0, key, fmt::format("{:.17g} in the specimen, {:.17g} in the experiment{}", a, b, why));
   };
+  constexpr double kExact = 0.0, kRoundOff = 1e-9;
   for (std::size_t i = 0; i < have.size(); ++i) {
     const std::string k = "material[" + std::to_string(i) + "].";
-    differ(k + "density", have[i].density, want[i].density);
-    differ(k + "kn", have[i].contact.kn, want[i].contact.kn);
-    differ(k + "kt", have[i].contact.kt, want[i].contact.kt);
-    differ(k + "mu", have[i].contact.mu, want[i].contact.mu);
-    differ(k + "gamma_n", have[i].contact.gamma_n, want[i].contact.gamma_n);
-    differ(k + "gamma_t", have[i].contact.gamma_t, want[i].contact.gamma_t);
+    differ(k + "density", have[i].density, want[i].density, kExact);
+    differ(k + "kn", have[i].contact.kn, want[i].contact.kn, kExact);
+    differ(k + "kt", have[i].contact.kt, want[i].contact.kt, kExact);
+    differ(k + "mu", have[i].contact.mu, want[i].contact.mu, kExact);
+    differ(k + "gamma_n", have[i].contact.gamma_n, want[i].contact.gamma_n, kRoundOff);
+    differ(k + "gamma_t", have[i].contact.gamma_t, want[i].contact.gamma_t, kRoundOff);
   }
   const WorldSettings& a = s.world.settings();
   const WorldSettings& b = cfg.scene.settings;
-  differ("settings.dt", a.dt, b.dt);
-  differ("settings.gravity.x", a.gravity.x, b.gravity.x);
-  differ("settings.gravity.y", a.gravity.y, b.gravity.y);
+  differ("settings.dt", a.dt, b.dt, kRoundOff);
+  differ("settings.gravity.x", a.gravity.x, b.gravity.x, kExact);
+  differ("settings.gravity.y", a.gravity.y, b.gravity.y, kExact);
   if (a.contact_law != b.contact_law)
     throw InputError(file, 0, "settings.contact_law",
                      "'" + a.contact_law + "' in the specimen, '" + b.contact_law + "' in the experiment" + why);

@@ -383,6 +383,17 @@ TEST(Cli, ResumeAfterKillOrSignalGivesTheUninterruptedHash) {
   EXPECT_EQ(after.size(), before.size());
   for (const auto& [name, text] : before)
     EXPECT_EQ(after[name], text) << name << " changed by resuming a completed run";
+  // A final checkpoint whose run.json does not say "completed" (a signal in the last
+  // step, a kill before run.json was written): resuming it completes the books.
+  {
+    std::string j = slurp(dir / "b" / "run.json");
+    const auto at = j.find("\"status\": \"completed\"");
+    ASSERT_NE(at, std::string::npos);
+    spit(dir / "b" / "run.json", j.replace(at, 21, "\"status\": \"interrupted\""));
+    ASSERT_EQ(sh(exe + "-o " + b + " --resume > " + (dir / "b3.log").string()), 0);
+    EXPECT_EQ(hash_line(dir / "b3.log"), a);
+    EXPECT_NE(slurp(dir / "b" / "run.json").find("\"status\": \"completed\""), std::string::npos);
+  }
 
   // C: SIGTERM mid-run -> final checkpoint, exit 143; --resume completes it. The signal
   // is sent once run.json exists (the handlers are installed before it is written): a

@@ -22,6 +22,8 @@
 #include "polydem/experiment.hpp"
 #include "polydem/input_error.hpp"
 #include "polydem/reload.hpp"
+#include "polydem/specimen_checkpoint.hpp"
+#include "polydem/sweep.hpp"
 
 namespace fs = std::filesystem;
 using namespace polydem;
@@ -257,4 +259,68 @@ TEST(ReloadCli, BadFromIsRefusedBeforeTheOutputIsTouched) {
       << slurp(log);
   EXPECT_NE(slurp(log).find("material[0].kn"), std::string::npos) << slurp(log);
   EXPECT_FALSE(fs::exists(d / "other"));
+}
+
+// `--from FILE --resume` with the base state in DIR: FILE is not needed (the first run
+// read it) and may be gone.
+TEST(ReloadCli, ResumeNeedsNotTheFromFileAgain) {
+  const fs::path a = run_reload_cli("jobs2", 2);
+  const fs::path d = root() / "from_gone";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const fs::path from = d / "from.ckpt";
+  fs::copy_file(a / "state.ckpt", from);
+  const std::string cmd =
+      "reload " + experiment().string() + " -q -j 1 -o " + (d / "out").string() + " --from " + from.string();
+  ASSERT_EQ(polydem_rc(cmd + " --stop-after-units 1", d / "first.log"), 137) << slurp(d / "first.log");
+  fs::remove(from);
+  ASSERT_EQ(polydem_rc(cmd + " --resume", d / "resume.log"), 0) << slurp(d / "resume.log");
+  EXPECT_EQ(body(d / "out" / "reload.csv"), body(a / "reload.csv"));
+}
+
+// check_specimen_physics: the file's own values exactly, those that follow from the
+// sample's mean mass (dt, gamma_n, gamma_t) up to round-off, since a sweep's samples (one
+// file, seeds seed + k) differ there by an ulp or two and their states are fair --from
+// inputs for that file (a review found sample 4 of the paper's sweep refused).
+TEST(SpecimenPhysics, TheFilesValuesExactlyTheMassesRoundOffAllowed) {
+  const polydem::ExperimentConfig cfg =
+      polydem::load_experiment_from_string(polydem::test::tiny_reload_experiment_text(), "tiny.toml");
+  for (int k = 0; k < 5; ++k) {
+    const auto s = polydem::make_specimen(polydem::sample_config(cfg, k));
+    EXPECT_NO_THROW(polydem::check_specimen_physics(*s, cfg, "state.ckpt")) << "sample " << k;
+  }
+  const auto s = polydem::make_specimen(cfg);
+  const auto refused_key = [&](const polydem::ExperimentConfig& other) -> std::string {
+    try {
+      polydem::check_specimen_physics(*s, other, "state.ckpt");
+    } catch (const polydem::InputError& e) {
+      return e.key();
+    }
+    return "";
+  };
+  polydem::ExperimentConfig c = cfg;
+  c.scene.settings.dt = std::nextafter(cfg.scene.settings.dt, 1.0);
+  c.scene.materials[0].contact.gamma_n *= 1.0 + 1e-12;
+  EXPECT_EQ(refused_key(c), "");  // round-off
+  c = cfg;
+  c.scene.settings.dt *= 1.0 + 1e-6;
+  EXPECT_EQ(refused_key(c), "settings.dt");
+  c = cfg;
+  c.scene.materials[0].contact.gamma_t *= 1.01;
+  EXPECT_EQ(refused_key(c), "material[0].gamma_t");
+  c = cfg;
+  c.scene.materials[0].contact.kn = std::nextafter(cfg.scene.materials[0].contact.kn, 0.0);
+  EXPECT_EQ(refused_key(c), "material[0].kn");
+  c = cfg;
+  c.scene.materials[0].contact.mu = 0.3;
+  EXPECT_EQ(refused_key(c), "material[0].mu");
+  c = cfg;
+  c.scene.materials[0].density += 1.0;
+  EXPECT_EQ(refused_key(c), "material[0].density");
+  c = cfg;
+  c.scene.settings.gravity.y = -9.81;
+  EXPECT_EQ(refused_key(c), "settings.gravity.y");
+  c = cfg;
+  c.scene.materials.push_back(c.scene.materials[0]);
+  EXPECT_EQ(refused_key(c), "world.materials");
 }
