@@ -1,11 +1,9 @@
 // Sample file reader and writer, format "polydem-sample 1" (docs/samples.md).
 #include "polydem/sample_io.hpp"
 
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <numbers>
 #include <stdexcept>
 #include <system_error>

@@ -2,6 +2,7 @@
 // Reading a whole file, for tests that compare outputs.
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,15 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// Every regular file under `dir`, recursively: relative path -> content (to show that a
+/// command left a directory as it was).
+inline std::map<std::string, std::string> file_tree(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> t;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) t[std::filesystem::relative(e.path(), dir).string()] = slurp(e.path());
+  return t;
 }
 
 /// Writes `bytes` to `p` (replacing it).

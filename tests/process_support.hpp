@@ -5,7 +5,9 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,6 +17,12 @@
 extern char** environ;
 
 namespace polydem::test {
+
+/// Runs `cmd` through the shell; its exit code (-1 when it did not exit normally).
+inline int sh(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
 
 /// Starts `polydem ARGS...` with stdout and stderr to `log`; returns its pid, or -1 (and
 /// a test failure) when it cannot be started. With `own_group` it leads a new process

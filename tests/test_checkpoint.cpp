@@ -2,6 +2,7 @@
 // moment with sliding contacts); damaged files are refused with InputError, never a
 // crash; run control (progress, stop flag, schedule); the CLI's --resume.
 #include "file_util.hpp"
+#include "process_support.hpp"
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -324,10 +325,7 @@ TEST(RunControl, StopFlagAndSchedule) {
 
 namespace {
 
-int sh(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using polydem::test::sh;  // process_support.hpp
 
 // The voronoi_settle example with strong gravity, so that contacts form early.
 std::string cli_scene(const fs::path& dir) {
@@ -374,12 +372,10 @@ TEST(Cli, ResumeAfterKillOrSignalGivesTheUninterruptedHash) {
   // The final checkpoint of a completed run: resuming it changes nothing, neither the
   // state nor a file of the run (its series were once moved aside and replaced by
   // headers, and run.json rewritten).
-  std::map<std::string, std::string> before;
-  for (const auto& e : fs::directory_iterator(b)) before[e.path().filename().string()] = slurp(e.path());
+  const std::map<std::string, std::string> before = polydem::test::file_tree(b);
   ASSERT_EQ(sh(exe + "-o " + b + " --resume > " + (dir / "b2.log").string()), 0);
   EXPECT_EQ(hash_line(dir / "b2.log"), a);
-  std::map<std::string, std::string> after;
-  for (const auto& e : fs::directory_iterator(b)) after[e.path().filename().string()] = slurp(e.path());
+  std::map<std::string, std::string> after = polydem::test::file_tree(b);
   EXPECT_EQ(after.size(), before.size());
   for (const auto& [name, text] : before)
     EXPECT_EQ(after[name], text) << name << " changed by resuming a completed run";

@@ -25,10 +25,7 @@ using polydem::test::slurp;
 
 namespace {
 
-int sh(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using polydem::test::sh;  // process_support.hpp
 
 /// paper.toml made tiny: 6 x 6 grains, t0 = 50 t_s, 4 probe directions, a biaxial test
 /// in steps of q/p = 0.2, a sweep of 3 states x 2 samples, 2 reload directions.

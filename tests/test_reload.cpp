@@ -2,15 +2,14 @@
 // interpolation, the [reload] table, and `polydem reload` end to end on a tiny sample.
 #include "experiment_support.hpp"
 #include "file_util.hpp"
+#include "process_support.hpp"
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -202,20 +201,11 @@ TEST(ReloadCli, ResultsIndependentOfJobs) {
 }
 
 namespace {
+using polydem::test::file_tree;
 using polydem::test::spit;
 
-// Every file under `d` (relative path -> content).
-std::map<std::string, std::string> tree(const fs::path& d) {
-  std::map<std::string, std::string> t;
-  for (const auto& e : fs::recursive_directory_iterator(d))
-    if (e.is_regular_file()) t[fs::relative(e.path(), d).string()] = slurp(e.path());
-  return t;
-}
-
 int polydem_rc(const std::string& args, const fs::path& log) {
-  const int rc =
-      std::system((std::string(POLYDEM_BINARY_DIR) + "/polydem " + args + " >" + log.string() + " 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return polydem::test::sh(std::string(POLYDEM_BINARY_DIR) + "/polydem " + args + " >" + log.string() + " 2>&1");
 }
 }  // namespace
 
@@ -234,7 +224,7 @@ TEST(ReloadCli, BadFromIsRefusedBeforeTheOutputIsTouched) {
   const std::string state = slurp(a / "state.ckpt");
   const fs::path cut = d / "cut.ckpt";
   spit(cut, state.substr(0, state.size() / 2));
-  const auto before = tree(kept);
+  const auto before = file_tree(kept);
   for (const char* cmd : {"reload", "probe"}) {
     const fs::path log = d / (std::string(cmd) + ".log");
     EXPECT_EQ(polydem_rc(std::string(cmd) + " " + experiment().string() + " -q -j 1 -f -o " + kept.string() +
@@ -243,7 +233,7 @@ TEST(ReloadCli, BadFromIsRefusedBeforeTheOutputIsTouched) {
               2)
         << slurp(log);
     EXPECT_NE(slurp(log).find(cut.string()), std::string::npos) << slurp(log);
-    EXPECT_TRUE(tree(kept) == before) << cmd << ": the refused run changed " << kept;
+    EXPECT_TRUE(file_tree(kept) == before) << cmd << ": the refused run changed " << kept;
   }
   // Another experiment (k_n doubled): the state's parameters are not the experiment's.
   const fs::path other = d / "other.toml";

@@ -2,6 +2,7 @@
 // and the CLI: --jobs 1 == --jobs 2, stop + resume == uninterrupted, task split + merge
 // == serial (byte-identical outputs).
 #include "file_util.hpp"
+#include "process_support.hpp"
 #include <sys/wait.h>
 
 #include <cmath>
@@ -27,10 +28,7 @@ fs::path temp_dir(const std::string& name) { return polydem::test::fresh_dir("te
 
 using polydem::test::slurp;  // file_util.hpp
 
-int sh(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using polydem::test::sh;  // process_support.hpp
 
 std::string exe() { return std::string(POLYDEM_BINARY_DIR) + "/polydem sweep "; }
 
