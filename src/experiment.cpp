@@ -26,7 +26,10 @@ const std::vector<std::string> kExperimentTables = {"membrane", "loading", "prep
                                                     "sweep", "reload", "path"};
 
 // [path] pq / sigma / pq_over_p0 / sigma_over_p0: an array of [a, b] pairs.
-std::vector<StressPoint> read_path_points(const Tab& t, double p0) {
+// Each point's principal stresses are bounded like p0 and the sweep's pressures (<= 0.05
+// k_n): above that the overlaps exceed a few % of a grain and the run would stop as
+// unphysical (exit 3) after its preparation instead of being refused here.
+std::vector<StressPoint> read_path_points(const Tab& t, double p0, double kn) {
   const char* keys[] = {"pq", "sigma", "pq_over_p0", "sigma_over_p0"};
   int found = 0;
   std::vector<StressPoint> out;
@@ -48,6 +51,9 @@ std::vector<StressPoint> read_path_points(const Tab& t, double p0) {
                                           : StressPoint{pt.x * scale, pt.y * scale};
       if (!(sp.sigma1 >= 0.0) || !(sp.sigma3 >= 0.0))
         t.fail(keys[k], key + ": sigma1 and sigma3 must be >= 0 (a membrane cannot pull)");
+      if (!(sp.sigma1 <= 0.05 * kn) || !(sp.sigma3 <= 0.05 * kn))
+        t.fail(keys[k], key + ": sigma1 and sigma3 must be <= 0.05 k_n (got sigma1 = " + Tab::fmt(sp.sigma1) +
+                            ", sigma3 = " + Tab::fmt(sp.sigma3) + "; overlaps would exceed a few % of a grain)");
       out.push_back(sp);
     }
   }
@@ -140,7 +146,7 @@ ExperimentConfig load_experiment_from_string(const std::string& text, const std:
   }
   if (auto t = top.table("path")) {
     t->allow({"pq", "sigma", "pq_over_p0", "sigma_over_p0", "from_zero"});
-    c.path_spec.points = read_path_points(*t, c.p0);
+    c.path_spec.points = read_path_points(*t, c.p0, kn);
     c.path_spec.from_zero = t->boolean("from_zero").value_or(false);
   }
   if (auto t = top.table("probes")) {

@@ -258,6 +258,36 @@ TEST(Guards, ExperimentTimeStepAboveTheStableLimitIsRefused) {
   }
 }
 
+TEST(Guards, PathPointsOutOfRangeAreRefusedWithTheKey) {
+  // [path]: each point is a pair of finite numbers whose principal stresses lie in
+  // [0, 0.05 k_n], the bound of p0 and of the sweep's pressures. A point above it (here
+  // p = 1e300, or sigma1 = 0.06 k_n with k_n = 160 MPa of the small experiment) used to
+  // pass and stop the run as unphysical after its preparation (exit 3).
+  const std::string text = slurp(test::small_experiment_path());
+  const ExperimentConfig ok = load_experiment_from_string(text + "\n[path]\nsigma = [[8e6, 8e6]]\n", "ok.toml");
+  ASSERT_EQ(ok.scene.materials.at(0).contact.kn, 160e6) << "the cases below assume k_n = 160 MPa";
+  EXPECT_EQ(ok.path_spec.points.at(0).sigma1, 8e6);  // 0.05 k_n itself is allowed
+  for (const auto& [table, key, why] : {
+           std::tuple{"pq = [[1e300, 0.0]]", "path.pq", "must be <= 0.05 k_n"},
+           std::tuple{"sigma = [[9.6e6, 1e5]]", "path.sigma", "must be <= 0.05 k_n"},
+           std::tuple{"pq_over_p0 = [[1.0, 0.2], [60.0, 0.0]]", "path.pq_over_p0", "pq_over_p0[1]"},
+           std::tuple{"sigma_over_p0 = [[1.0, -0.5]]", "path.sigma_over_p0", "must be >= 0"},
+           std::tuple{"pq = [[1.0, 1.1]]", "path.pq", "must be >= 0"},
+           std::tuple{"sigma = [[1.0, nan]]", "path.sigma", "two finite numbers"},
+           std::tuple{"sigma = []", "path.sigma", "at least one point"},
+           std::tuple{"sigma = [[1.0, 1.0]]\npq = [[1.0, 0.0]]", "path.sigma", "give one of"},
+       }) {
+    try {
+      load_experiment_from_string(text + "\n[path]\n" + table + "\n", "bad.toml");
+      FAIL() << table << ": accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "bad.toml") << table;
+      EXPECT_EQ(e.key(), key) << table << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << table << ": " << e.what();
+    }
+  }
+}
+
 // ---------------------------------------------------------------- 6: errors in parallel units
 
 TEST(Guards, ParallelUnitsRethrowTheLowestFailingIndex) {
