@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <span>
@@ -20,6 +21,8 @@
 #include <boost/geometry/geometries/point_xy.hpp>
 #include <boost/geometry/geometries/polygon.hpp>
 
+#include "overlap_walk.hpp"
+#include "step_scene.hpp"
 #include "polydem/overlap.hpp"
 #include "polydem/polygon.hpp"
 
@@ -223,6 +226,123 @@ void BM_OverlapPolydemBatch(benchmark::State& st) {
   set_counters(st, n);
 }
 BENCHMARK(BM_OverlapPolydemBatch);
+
+// A design option measured (overlap_walk.hpp; docs/performance.md, "A walk from the last
+// step's crossings"): the pairs whose boundaries cross exactly twice, each from its two
+// crossing edges known in advance, as a temporally coherent narrowphase would have them
+// from the step before, against the eight-lane kernel on the same pairs. The set-up
+// checks the walk against intersect_convex on every pair (area, centroid, normal, depth).
+struct GuessedPairs {
+  std::vector<std::vector<Vec2>> polygons;  // the pairs' polygons, two per pair (a copy)
+  std::vector<polydem::OverlapQuery> q;
+  std::vector<polydem::bench::CrossingGuess> guess;
+  std::size_t offered = 0;
+};
+
+// The pairs of `all` (polygons 2k, 2k + 1) whose boundaries cross exactly twice, with
+// their crossings, each checked against intersect_convex.
+GuessedPairs guess_pairs(std::vector<std::vector<Vec2>> all) {
+  GuessedPairs out;
+  out.offered = all.size() / 2;
+  for (std::size_t k = 0; k + 1 < all.size(); k += 2) {
+    const std::span<const Vec2> a = all[k], b = all[k + 1];
+    const polydem::bench::CrossingGuess c = polydem::bench::find_crossings(a, b);
+    if (c.k1 < 0) continue;
+    polydem::Overlap walk, full;
+    const bool hit = polydem::intersect_convex(a, b, full);
+    if (!polydem::bench::overlap_from_guess(a, b, c, walk)) continue;  // a short chord
+    // Tolerances from the kernel's own round-off, not the walk's: its Green sums are taken
+    // about an origin at distance ~R from the overlap (the polygons' size), so its centroid
+    // carries ~eps R^3 / area and its area ~eps R^2 (pair 638 of the hexagons: 1.4e-12 and
+    // 5e-13 relative, where the walk, about P1, is within an ulp of the exact values).
+    // 64 eps covers the sums' terms.
+    double r = 0.0;
+    for (const Vec2& v : a) r = std::max(r, norm(v - a[0]));
+    for (const Vec2& v : b) r = std::max(r, norm(v - a[0]));
+    const double eps = 64 * std::numeric_limits<double>::epsilon();
+    const double tol_area = eps * r * r, tol_centroid = eps * r * r * r / full.area;
+    if (!hit || std::abs(walk.area - full.area) > tol_area || norm(walk.centroid - full.centroid) > tol_centroid ||
+        norm(walk.normal - full.normal) > tol_centroid / r || std::abs(walk.depth - full.depth) > tol_centroid) {
+      std::fprintf(stderr, "bench_overlap: the walk disagrees with intersect_convex on pair %zu\n", k / 2);
+      std::abort();
+    }
+    out.guess.push_back(c);
+    out.polygons.push_back(std::move(all[k]));
+    out.polygons.push_back(std::move(all[k + 1]));
+  }
+  for (std::size_t k = 0; k + 1 < out.polygons.size(); k += 2) out.q.push_back({out.polygons[k], out.polygons[k + 1]});
+  return out;
+}
+
+// The benchmark's random hexagons (large overlaps: long chains).
+const GuessedPairs& guessed_hexagons() {
+  static const GuessedPairs g = [] {
+    std::vector<std::vector<Vec2>> all;
+    const Pairs& p = pairs();
+    for (std::size_t i = 0; i < p.a.size(); ++i) {
+      all.emplace_back(p.a[i].begin(), p.a[i].end());
+      all.emplace_back(p.b[i].begin(), p.b[i].end());
+    }
+    return guess_pairs(std::move(all));
+  }();
+  return g;
+}
+
+// The contacts of the 400-grain step benchmark's packing (BM_Step/20, step_scene.hpp)
+// after its settling, with at most 8 vertices each (the lanes' pairs): the overlaps the
+// step evaluates, ~0.05 % of a grain deep, so the chains are short.
+const GuessedPairs& guessed_step_pairs() {
+  static const GuessedPairs g = [] {
+    const auto w = polydem::bench::make_step_world({});
+    std::vector<std::vector<Vec2>> all;
+    for (std::size_t p = 0; p < w->pairs.size(); ++p) {
+      if (!w->pairs.active[p]) continue;
+      const auto a = w->grains.world(polydem::PairList::first(w->pairs.key(p)));
+      const auto b = w->grains.world(polydem::PairList::second(w->pairs.key(p)));
+      if (!polydem::fits_overlap_lanes(a.size(), b.size())) continue;
+      all.emplace_back(a.begin(), a.end());
+      all.emplace_back(b.begin(), b.end());
+    }
+    return guess_pairs(std::move(all));
+  }();
+  return g;
+}
+
+template <const GuessedPairs& (*set)()>
+void BM_OverlapWalk(benchmark::State& st) {
+  const GuessedPairs& g = set();
+  const std::size_t n = g.q.size();
+  polydem::Overlap ov;
+  for (auto _ : st) {
+    double acc = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      polydem::bench::overlap_from_guess(g.q[i].a, g.q[i].b, g.guess[i], ov);
+      acc += ov.depth + ov.centroid.x;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  st.SetLabel(std::to_string(n) + " of " + std::to_string(g.offered) + " pairs");
+  set_counters(st, n);
+}
+BENCHMARK(BM_OverlapWalk<guessed_hexagons>);
+BENCHMARK(BM_OverlapWalk<guessed_step_pairs>);
+
+template <const GuessedPairs& (*set)()>
+void BM_OverlapPolydemBatchOnWalkPairs(benchmark::State& st) {
+  const GuessedPairs& g = set();
+  const std::size_t n = g.q.size();
+  std::vector<polydem::Overlap> out(n);
+  std::unique_ptr<bool[]> hit(new bool[n]);
+  for (auto _ : st) {
+    polydem::intersect_convex_batch(g.q, out.data(), hit.get());
+    double acc = 0.0;
+    for (std::size_t i = 0; i < n; ++i) acc += out[i].depth + out[i].centroid.x;
+    benchmark::DoNotOptimize(acc);
+  }
+  set_counters(st, n);
+}
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs>);
 
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {

@@ -43,3 +43,8 @@ if(MPIRUN AND POLYDEM_MPI AND MPI_CXX_FOUND)
     ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_sweep_tmp/mpi)
   set_tests_properties(sweep_mpi PROPERTIES LABELS fast TIMEOUT 300)
 endif()
+
+# No fused multiply-add in the library's code (tests/no_fma.sh): the bits of every SIMD
+# path rest on it.
+add_test(NAME library_has_no_fused_multiply_add COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/no_fma.sh $<TARGET_FILE:polydem_core>)
+set_tests_properties(library_has_no_fused_multiply_add PROPERTIES LABELS fast)
