@@ -92,7 +92,7 @@ inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b,
   const Vec2 o = p1;
   double a2 = 0.0, cx = 0.0, cy = 0.0;
   Vec2 u{};
-  const auto add = [&](Vec2 v) {
+  const auto add = [&](Vec2 v) __attribute__((always_inline)) {
     const double c = cross(u, v);
     a2 += c;
     cx += (u.x + v.x) * c;
