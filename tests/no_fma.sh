@@ -5,11 +5,11 @@
 # enable FMA (-march=native, -march=x86-64-v3), GCC 12's vectorizer still fuses
 # multiply-add pairs into vfmaddsub (found in Grains::update_world; docs/performance.md,
 # "A walk from the last step's crossings"). This check fails for any fused instruction
-# in the library's code.
+# in the library's code (x86-64 mnemonics: vfmadd*, vfmsub*, vfnmadd*, vfnmsub*).
 set -eu
 lib="$1"
 fused=$(objdump -d --no-show-raw-insn "$lib" | awk '
-  /^[0-9a-f]+ <.*>:$/ { fn = $2 }
+  /^[0-9a-f]+ <.*>:$/ { fn = substr($2, 1, length($2) - 1) }
   /\tvfn?m(add|sub)/ { n[fn]++ }
   END { for (f in n) printf "%s: %d fused multiply-add instructions\n", f, n[f] }')
 if [ -n "$fused" ]; then
