@@ -250,11 +250,18 @@ GuessedPairs guess_pairs(std::vector<std::vector<Vec2>> all) {
     if (c.k1 < 0) continue;
     polydem::Overlap walk, full;
     const bool hit = polydem::intersect_convex(a, b, full);
-    if (!polydem::bench::overlap_from_guess(a, b, c, walk)) continue;  // a short chord
+    if (!polydem::bench::overlap_from_guess(a, b, c, walk)) {
+      // The walk leaves only short chords to the full kernel; anything else it refuses
+      // with the right crossings is a fault of the walk.
+      if (hit && norm2(full.chord) < polydem::kContactLengthFloor * polydem::kContactLengthFloor * full.area) continue;
+      std::fprintf(stderr, "bench_overlap: the walk refuses pair %zu with its own crossings\n", k / 2);
+      std::abort();
+    }
     // Tolerances from the kernel's own round-off, not the walk's: its Green sums are taken
     // about an origin at distance ~R from the overlap (the polygons' size), so its centroid
     // carries ~eps R^3 / area and its area ~eps R^2 (pair 638 of the hexagons: 1.4e-12 and
-    // 5e-13 relative, where the walk, about P1, is within an ulp of the exact values).
+    // 5e-13 relative; the walk, about P1, has its centroid within an ulp of the exact one
+    // and its area within 6e-15).
     // 64 eps covers the sums' terms.
     double r = 0.0;
     for (const Vec2& v : a) r = std::max(r, norm(v - a[0]));

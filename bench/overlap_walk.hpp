@@ -62,14 +62,19 @@ inline CrossingGuess find_crossings(std::span<const Vec2> a, std::span<const Vec
 }
 
 /// The overlap from the guess g, checked by the certificate above. Returns false when a
-/// check fails (the guess is stale: the caller would run the full kernel). Fills area,
-/// centroid, chord, p1, p2, normal, length and depth like intersect_convex's two-crossing
-/// case (lengths above the floor; a shorter chord is left to the full kernel).
+/// check fails (the guess is stale or out of range: the caller would run the full
+/// kernel). Fills area, centroid, chord, p1, p2, normal, length and depth like
+/// intersect_convex's two-crossing case, for chords above the length floor (a shorter one
+/// is left to the full kernel). Unlike the kernel it has no touching threshold (an area
+/// below 1e-13 of the size squared counts as apart there): the benchmark's pairs are far
+/// above it.
 inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b, const CrossingGuess& g, Overlap& out) {
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (g.k1 < 0 || g.k1 >= m || g.k2 < 0 || g.k2 >= m || g.i1 < 0 || g.i1 >= n || g.i2 < 0 || g.i2 >= n) return false;
   const int k1n = (g.k1 + 1 == m) ? 0 : g.k1 + 1, k2n = (g.k2 + 1 == m) ? 0 : g.k2 + 1;
   const int i1n = (g.i1 + 1 == n) ? 0 : g.i1 + 1, i2n = (g.i2 + 1 == n) ? 0 : g.i2 + 1;
   // The two crossings: b's edge against a's edge line, a's edge against b's edge line.
+  // (Differences of nearby coordinates are exact, so these need no shifted origin.)
   const double e0 = side_of(a, g.i1, b[g.k1]), e1 = side_of(a, g.i1, b[k1n]);
   const double f0 = side_of(b, g.k1, a[g.i1]), f1 = side_of(b, g.k1, a[i1n]);
   const double l0 = side_of(a, g.i2, b[g.k2]), l1 = side_of(a, g.i2, b[k2n]);
@@ -78,18 +83,19 @@ inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b,
   if (!((f0 < 0.0) != (f1 < 0.0)) || f0 == 0.0 || f1 == 0.0) return false;
   if (!((h0 < 0.0) != (h1 < 0.0)) || h0 == 0.0 || h1 == 0.0) return false;
   const double t1 = e0 / (e0 - e1), t2 = l0 / (l0 - l1);
-  const Vec2 p1 = b[g.k1] + t1 * (b[k1n] - b[g.k1]), p2 = b[g.k2] + t2 * (b[k2n] - b[g.k2]);
+  // The crossing points relative to o = b's vertex k1, so that they carry the round-off of
+  // the grains' size, not of their distance from the origin (the kernel shifts its
+  // coordinates for the same reason).
+  const Vec2 o = b[g.k1];
+  const Vec2 p1 = t1 * (b[k1n] - o), p2 = (b[g.k2] - o) + t2 * (b[k2n] - b[g.k2]);
   if (g.k1 == g.k2 && !(t1 < t2)) return false;  // one edge of b enters and leaves: in that order
   if (g.i1 == g.i2) {
     // One edge of a carries both crossings: P2 before P1 along it.
-    const Vec2 e = a[i1n] - a[g.i1];
-    if (!(dot(p2 - p1, e) < 0.0)) return false;
+    if (!(dot(p2 - p1, a[i1n] - a[g.i1]) < 0.0)) return false;
   }
-  // Green sums over P1, b's chain, P2, a's chain, relative to o = P1 (a point of the
-  // overlap: the centroid's round-off then scales with the overlap's size, not with the
-  // distance to a far origin); each chain vertex checked.
+  // Green sums over P1, b's chain, P2, a's chain, about P1 (a point of the overlap: the
+  // centroid's round-off then scales with the overlap's size); each chain vertex checked.
   // (k1 == k2 leaves b's chain empty, i1 == i2 a's.)
-  const Vec2 o = p1;
   double a2 = 0.0, cx = 0.0, cy = 0.0;
   Vec2 u{};
   const auto add = [&](Vec2 v) __attribute__((always_inline)) {
@@ -102,13 +108,13 @@ inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b,
   for (int k = k1n; k != k2n; k = (k + 1 == m) ? 0 : k + 1) {
     for (int i = 0; i < n; ++i)
       if (!(side_of(a, i, b[k]) > 0.0)) return false;
-    add(b[k] - o);
+    add((b[k] - o) - p1);
   }
-  add(p2 - o);
+  add(p2 - p1);
   for (int i = i2n; i != i1n; i = (i + 1 == n) ? 0 : i + 1) {
     for (int k = 0; k < m; ++k)
       if (!(side_of(b, k, a[i]) > 0.0)) return false;
-    add(a[i] - o);
+    add((a[i] - o) - p1);
   }
   add(Vec2{});
   const double area = 0.5 * a2;
@@ -117,15 +123,15 @@ inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b,
   const double s2 = norm2(s);
   if (!(s2 >= kContactLengthFloor * kContactLengthFloor * area)) return false;
   out.area = area;
-  out.centroid = o + Vec2{cx, cy} / (3.0 * a2);
+  out.centroid = o + (p1 + Vec2{cx, cy} / (3.0 * a2));
   out.crossings = 2;
   out.chord = s;
   out.length = std::sqrt(s2);
   const double inv = 1.0 / out.length;
   out.normal = Vec2{s.y, -s.x} * inv;
   out.depth = area * inv;
-  out.p1 = p1;
-  out.p2 = p2;
+  out.p1 = o + p1;
+  out.p2 = o + p2;
   return true;
 }
 

@@ -26,8 +26,9 @@ const std::vector<std::string> kExperimentTables = {"membrane", "loading", "prep
                                                     "sweep", "reload", "path"};
 
 // [path] pq / sigma / pq_over_p0 / sigma_over_p0: an array of [a, b] pairs.
-// Each point's principal stresses are bounded like p0 and the sweep's pressures (<= 0.05
-// k_n): above that the overlaps exceed a few % of a grain and the run would stop as
+// Each point's pressure p = (sigma1 + sigma3) / 2 is bounded as p0 and the sweep's
+// pressures are (<= 0.05 k_n; sigma3 >= 0 then keeps sigma1 <= 0.1 k_n, as q < p does in
+// the sweep): above that the overlaps exceed a few % of a grain and the run would stop as
 // unphysical (exit 3) after its preparation instead of being refused here.
 std::vector<StressPoint> read_path_points(const Tab& t, double p0, double kn) {
   const char* keys[] = {"pq", "sigma", "pq_over_p0", "sigma_over_p0"};
@@ -51,8 +52,8 @@ std::vector<StressPoint> read_path_points(const Tab& t, double p0, double kn) {
                                           : StressPoint{pt.x * scale, pt.y * scale};
       if (!(sp.sigma1 >= 0.0) || !(sp.sigma3 >= 0.0))
         t.fail(keys[k], key + ": sigma1 and sigma3 must be >= 0 (a membrane cannot pull)");
-      if (!(sp.sigma1 <= 0.05 * kn) || !(sp.sigma3 <= 0.05 * kn))
-        t.fail(keys[k], key + ": sigma1 and sigma3 must be <= 0.05 k_n (got sigma1 = " + Tab::fmt(sp.sigma1) +
+      if (!(sp.p() <= 0.05 * kn))
+        t.fail(keys[k], key + ": p = (sigma1 + sigma3) / 2 must be <= 0.05 k_n (got sigma1 = " + Tab::fmt(sp.sigma1) +
                             ", sigma3 = " + Tab::fmt(sp.sigma3) + "; overlaps would exceed a few % of a grain)");
       out.push_back(sp);
     }

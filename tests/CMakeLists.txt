@@ -44,7 +44,10 @@ if(MPIRUN AND POLYDEM_MPI AND MPI_CXX_FOUND)
   set_tests_properties(sweep_mpi PROPERTIES LABELS fast TIMEOUT 300)
 endif()
 
-# No fused multiply-add in the library's code (tests/no_fma.sh): the bits of every SIMD
-# path rest on it.
-add_test(NAME library_has_no_fused_multiply_add COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/no_fma.sh $<TARGET_FILE:polydem_core>)
-set_tests_properties(library_has_no_fused_multiply_add PROPERTIES LABELS fast)
+# No fused multiply-add instruction in the library's code (tests/no_fma.sh): the bits of
+# every SIMD path rest on it. x86-64 only (the mnemonics it knows).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_OBJDUMP)
+  add_test(NAME library_has_no_fused_multiply_add
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/no_fma.sh ${CMAKE_OBJDUMP} $<TARGET_FILE:polydem_core>)
+  set_tests_properties(library_has_no_fused_multiply_add PROPERTIES LABELS fast)
+endif()

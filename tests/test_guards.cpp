@@ -259,17 +259,20 @@ TEST(Guards, ExperimentTimeStepAboveTheStableLimitIsRefused) {
 }
 
 TEST(Guards, PathPointsOutOfRangeAreRefusedWithTheKey) {
-  // [path]: each point is a pair of finite numbers whose principal stresses lie in
-  // [0, 0.05 k_n], the bound of p0 and of the sweep's pressures. A point above it (here
-  // p = 1e300, or sigma1 = 0.06 k_n with k_n = 160 MPa of the small experiment) used to
-  // pass and stop the run as unphysical after its preparation (exit 3).
+  // [path]: each point is a pair of finite numbers with sigma1, sigma3 >= 0 and a pressure
+  // p = (sigma1 + sigma3) / 2 of at most 0.05 k_n, the bound of p0 and of the sweep's
+  // pressures. A point above it (here p = 1e300, or p = 0.0503 k_n with k_n = 160 MPa of
+  // the small experiment) used to pass and stop the run as unphysical after its
+  // preparation (exit 3).
   const std::string text = slurp(test::small_experiment_path());
-  const ExperimentConfig ok = load_experiment_from_string(text + "\n[path]\nsigma = [[8e6, 8e6]]\n", "ok.toml");
+  const ExperimentConfig ok =
+      load_experiment_from_string(text + "\n[path]\nsigma = [[8e6, 8e6], [15e6, 1e6]]\n", "ok.toml");
   ASSERT_EQ(ok.scene.materials.at(0).contact.kn, 160e6) << "the cases below assume k_n = 160 MPa";
-  EXPECT_EQ(ok.path_spec.points.at(0).sigma1, 8e6);  // 0.05 k_n itself is allowed
+  EXPECT_EQ(ok.path_spec.points.at(0).sigma1, 8e6);   // p = 0.05 k_n itself is allowed,
+  EXPECT_EQ(ok.path_spec.points.at(1).sigma1, 15e6);  // and sigma1 above it at that p
   for (const auto& [table, key, why] : {
            std::tuple{"pq = [[1e300, 0.0]]", "path.pq", "must be <= 0.05 k_n"},
-           std::tuple{"sigma = [[9.6e6, 1e5]]", "path.sigma", "must be <= 0.05 k_n"},
+           std::tuple{"sigma = [[16.1e6, 0.0]]", "path.sigma", "must be <= 0.05 k_n"},
            std::tuple{"pq_over_p0 = [[1.0, 0.2], [60.0, 0.0]]", "path.pq_over_p0", "pq_over_p0[1]"},
            std::tuple{"sigma_over_p0 = [[1.0, -0.5]]", "path.sigma_over_p0", "must be >= 0"},
            std::tuple{"pq = [[1.0, 1.1]]", "path.pq", "must be >= 0"},

@@ -14,6 +14,7 @@
 #include <numbers>
 #include <vector>
 
+#include "../bench/overlap_walk.hpp"  // the benchmark's prototype walk (docs/performance.md)
 #include "polydem/overlap.hpp"
 #include "polydem/polygon.hpp"
 
@@ -1012,4 +1013,66 @@ TEST(Overlap, ManyCrossingsAtRoundOffTies) {
     four += f.crossings == 4;
   }
   EXPECT_GT(four, static_cast<int>(cases.size()) / 2);
+}
+
+// The walk from known crossings (bench/overlap_walk.hpp), a prototype the benchmarks
+// measure: its certificate must refuse every guess but the true one, and the true one
+// must give the overlap of the independent clip. Random convex pairs of 3-8 vertices,
+// near the origin and 1000 sizes away from it.
+TEST(OverlapWalk, AcceptsOnlyTheTrueCrossingsAndGivesTheClipsOverlap) {
+  // With exactly two crossings, the eight sign checks alone pin the guess (two real
+  // crossings, one entering, one leaving, are the two); with four or more, a guess can
+  // name two real ones, and only the chain checks refuse it. Both kinds are drawn.
+  SplitMix64 rng{4242};
+  int pairs = 0, many = 0, accepted = 0;
+  long wrong = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Vec2 far = (trial % 2) ? Vec2{1000.0, -1000.0} : Vec2{};
+    const int n = 3 + static_cast<int>(rng.next() % 6), m = 3 + static_cast<int>(rng.next() % 6);
+    const Poly a = random_convex(rng, far, n);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(0.0, 2.0);
+    const Poly b = random_convex(rng, far + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, m);
+    Overlap full;
+    if (!intersect_convex(a, b, full)) continue;
+    const bench::CrossingGuess truth = bench::find_crossings(a, b);
+    if (truth.k1 < 0 && full.crossings < 4) continue;  // containment: no guess to check
+    (truth.k1 < 0 ? many : pairs) += 1;
+    Overlap o;
+    for (int k1 = 0; k1 < m; ++k1)
+      for (int i1 = 0; i1 < n; ++i1)
+        for (int k2 = 0; k2 < m; ++k2)
+          for (int i2 = 0; i2 < n; ++i2) {
+            const bench::CrossingGuess g{k1, i1, k2, i2};
+            if (g.k1 == truth.k1 && g.i1 == truth.i1 && g.k2 == truth.k2 && g.i2 == truth.i2) continue;
+            ++wrong;
+            EXPECT_FALSE(bench::overlap_from_guess(a, b, g, o))
+                << trial << " (" << full.crossings << " crossings): " << k1 << i1 << k2 << i2;
+          }
+    EXPECT_FALSE(bench::overlap_from_guess(a, b, bench::CrossingGuess{}, o)) << "a guess out of range";
+    if (truth.k1 < 0) continue;
+    if (!bench::overlap_from_guess(a, b, truth, o)) {
+      // Refused only for a chord below the contact line's length floor.
+      EXPECT_LT(norm2(full.chord), kContactLengthFloor * kContactLengthFloor * full.area) << trial;
+      continue;
+    }
+    ++accepted;
+    const Poly clip = slow_clip(a, b);
+    const double area = polygon_area(clip);
+    const Vec2 c = polygon_centroid(clip);
+    // The clip sums about the origin, so its own round-off grows with 1000^2 far away.
+    const double scale = (trial % 2) ? 1e6 : 1.0;
+    EXPECT_NEAR(o.area, area, 1e-12 * scale) << trial;
+    EXPECT_NEAR(o.centroid.x, c.x, 1e-12 * scale / area) << trial;
+    EXPECT_NEAR(o.centroid.y, c.y, 1e-12 * scale / area) << trial;
+    // The contact line joins the two crossing points, which lie on both boundaries.
+    EXPECT_NEAR(norm(o.p2 - o.p1), o.length, 1e-12);
+    EXPECT_TRUE(inside(a, o.p1, 1e-9) && inside(b, o.p1, 1e-9) && inside(a, o.p2, 1e-9) && inside(b, o.p2, 1e-9));
+    EXPECT_NEAR(o.depth, o.area / o.length, 1e-15);
+    EXPECT_NEAR(dot(o.normal, o.p2 - o.p1), 0.0, 1e-12);
+    EXPECT_GT(dot(o.normal, polygon_centroid(a) - polygon_centroid(b)), 0.0) << "the normal points from b into a";
+  }
+  EXPECT_GT(pairs, 150);
+  EXPECT_GT(many, 50);
+  EXPECT_GT(accepted, pairs * 9 / 10);
+  EXPECT_GT(wrong, 100000);
 }
