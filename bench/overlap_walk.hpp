@@ -37,6 +37,10 @@ inline double side_of(std::span<const Vec2> p, int e, Vec2 v) {
   return cross(p[f] - p[e], v - p[e]);
 }
 
+/// x and y nonzero and of opposite signs: the two ends of a segment strictly on the two
+/// sides of a line.
+inline bool strictly_opposite(double x, double y) { return (x < 0.0 && y > 0.0) || (x > 0.0 && y < 0.0); }
+
 /// Every crossing of the boundaries by brute force (every edge pair, strict signs): the
 /// guess when there are exactly two, else {-1, ...}. For the benchmark's set-up.
 inline CrossingGuess find_crossings(std::span<const Vec2> a, std::span<const Vec2> b) {
@@ -47,8 +51,7 @@ inline CrossingGuess find_crossings(std::span<const Vec2> a, std::span<const Vec
     for (int i = 0; i < n; ++i) {
       const double s0 = side_of(a, i, b[k]), s1 = side_of(a, i, b[(k + 1) % m]);
       const double t0 = side_of(b, k, a[i]), t1 = side_of(b, k, a[(i + 1) % n]);
-      if (!((s0 < 0.0 && s1 > 0.0) || (s0 > 0.0 && s1 < 0.0)) || !((t0 < 0.0 && t1 > 0.0) || (t0 > 0.0 && t1 < 0.0)))
-        continue;
+      if (!strictly_opposite(s0, s1) || !strictly_opposite(t0, t1)) continue;
       ++count;
       if (s0 < 0.0) {
         g.k1 = k;
@@ -80,8 +83,7 @@ inline bool overlap_from_guess(std::span<const Vec2> a, std::span<const Vec2> b,
   const double l0 = side_of(a, g.i2, b[g.k2]), l1 = side_of(a, g.i2, b[k2n]);
   const double h0 = side_of(b, g.k2, a[g.i2]), h1 = side_of(b, g.k2, a[i2n]);
   if (!(e0 < 0.0 && e1 > 0.0) || !(l0 > 0.0 && l1 < 0.0)) return false;
-  if (!((f0 < 0.0) != (f1 < 0.0)) || f0 == 0.0 || f1 == 0.0) return false;
-  if (!((h0 < 0.0) != (h1 < 0.0)) || h0 == 0.0 || h1 == 0.0) return false;
+  if (!strictly_opposite(f0, f1) || !strictly_opposite(h0, h1)) return false;
   const double t1 = e0 / (e0 - e1), t2 = l0 / (l0 - l1);
   // The crossing points relative to o = b's vertex k1, so that they carry the round-off of
   // the grains' size, not of their distance from the origin (the kernel shifts its

@@ -5,8 +5,6 @@
 #include "process_support.hpp"
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>

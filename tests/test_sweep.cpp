@@ -3,7 +3,6 @@
 // == serial (byte-identical outputs).
 #include "file_util.hpp"
 #include "process_support.hpp"
-#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdlib>
