@@ -207,6 +207,8 @@ World deserialize_world(std::string_view bytes, const std::string& file) {
   if (!std::isfinite(st.skin) || st.skin < 0.0) bad("skin", "must be finite and >= 0");
   if (!(st.dt > 0.0) || !std::isfinite(st.dt)) bad("dt", "time step must be positive and finite");
   if (!finite(st.gravity)) bad("gravity", "not finite");
+  if (!(st.max_overlap_fraction > 0.0 && st.max_overlap_fraction <= 1.0))
+    bad("max_overlap_fraction", "must be in (0, 1] (the scene file's range)");
 
   const auto nmat = r.get<std::uint64_t>("materials");
   if (nmat == 0) bad("materials", "at least one material is needed");
@@ -220,8 +222,10 @@ World deserialize_world(std::string_view bytes, const std::string& file) {
     m.contact.mu = r.get<double>("material.mu");
     m.contact.gamma_n = r.get<double>("material.gamma_n");
     m.contact.gamma_t = r.get<double>("material.gamma_t");
-    for (double v : {m.density, m.contact.kn, m.contact.kt, m.contact.mu, m.contact.gamma_n, m.contact.gamma_t})
-      if (!std::isfinite(v)) bad("material", "material '" + m.name + "' has a non-finite parameter");
+    // The scene file's ranges (material_range_error): a hand-edited checkpoint with, say,
+    // a negative k_n would otherwise run until the step found it unphysical.
+    if (const MaterialRangeError e = material_range_error(m))
+      bad("material." + e.key, "material '" + m.name + "': " + e.reason);
   }
 
   Grains g;

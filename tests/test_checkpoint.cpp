@@ -7,6 +7,7 @@
 
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <fstream>
@@ -225,6 +226,46 @@ TEST(Checkpoint, DamagedFilesAreRefusedWithTheReason) {
             }).find("grain 3: smaller than its largest centre-vertex distance"),
             std::string::npos);
   w.grains.radius[3] = radius3;
+
+  // Values out of the scene file's ranges under a valid checksum (a hand-edited
+  // checkpoint): each is refused naming its key and the value, before any step runs.
+  {
+    const std::string sec = serialize_world(w);
+    const std::size_t law_len = w.settings().contact_law.size();
+    const std::size_t materials = 8 * 4 + 8 + law_len + 8 + 8;  // dt, gravity, fraction; law; threads; skin
+    const std::size_t density = materials + 8 + 8 + w.materials()[0].name.size();
+    using Get = double (*)(const World&);
+    const struct {
+      std::size_t at;
+      double value;
+      const char* key;
+      const char* got;
+      Get get;  // the field, to show the offset is its
+    } cases[] = {
+        {24, 0.0, "max_overlap_fraction", "", [](const World& x) { return x.settings().max_overlap_fraction; }},
+        {24, 1.5, "max_overlap_fraction", "", [](const World& x) { return x.settings().max_overlap_fraction; }},
+        {density, 0.0, "material.density", "(got 0)", [](const World& x) { return x.materials()[0].density; }},
+        {density + 8, -1.0, "material.kn", "(got -1)", [](const World& x) { return x.materials()[0].contact.kn; }},
+        {density + 16, -2.0, "material.kt", "(got -2)", [](const World& x) { return x.materials()[0].contact.kt; }},
+        {density + 24, -0.25, "material.mu", "(got -0.25)", [](const World& x) { return x.materials()[0].contact.mu; }},
+        {density + 32, -3.0, "material.gamma_n", "(got -3)",
+         [](const World& x) { return x.materials()[0].contact.gamma_n; }},
+        {density + 40, -4.0, "material.gamma_t", "(got -4)",
+         [](const World& x) { return x.materials()[0].contact.gamma_t; }}};
+    for (const auto& c : cases) {
+      std::string bad = sec;
+      std::memcpy(bad.data() + c.at, &c.value, 8);
+      const std::string what = input_error_reason([&] { deserialize_world(bad, "edited.bin"); });
+      EXPECT_NE(what.find(c.key), std::string::npos) << c.key << ": " << what;
+      EXPECT_NE(what.find(c.got), std::string::npos) << c.key << ": " << what;
+      EXPECT_EQ(what.rfind("edited.bin", 0), 0u) << what;
+      // An in-range value at the same offset restores, into the field named.
+      const double ok = 0.5 * c.get(w) + 0.125;
+      std::string edited = sec;
+      std::memcpy(edited.data() + c.at, &ok, 8);
+      EXPECT_EQ(c.get(deserialize_world(edited, "x")), ok) << c.key;
+    }
+  }
 
   // Inconsistent array sizes.
   w.grains.area.pop_back();

@@ -26,6 +26,7 @@
 #include "polydem/probe.hpp"
 #include "polydem/scene.hpp"
 #include "polydem/specimen_checkpoint.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 
@@ -72,6 +73,55 @@ Scene collision(const std::string& velocity_a, const std::string& velocity_b) {
   text = std::regex_replace(text, std::regex("velocity = \\[1\\.0, 0\\.0\\]"), "velocity = " + velocity_a);
   text = std::regex_replace(text, std::regex("velocity = \\[-1\\.0, 0\\.0\\]"), "velocity = " + velocity_b);
   return load_scene_from_string(text, "collision.toml");
+}
+
+// The library's own guard, whatever the input path: a World is not built with a material
+// outside the scene file's ranges, nor with a runaway-overlap threshold outside (0, 1].
+TEST(Guards, WorldRefusesParametersOutOfRange) {
+  const auto build = [](Material m, double fraction) {
+    Grains g;
+    g.add(test::box({0.0, 0.0}, 0.01, 0.01), m.density, 0, Motion::Free, {}, 0.0, 1e-6);
+    WorldSettings st;
+    st.dt = 1e-6;
+    st.max_overlap_fraction = fraction;
+    World w(std::move(g), {m}, st);
+  };
+  const auto refusal = [&](Material m, double fraction) -> std::string {
+    try {
+      build(std::move(m), fraction);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_NO_THROW(build(test::elastic_material(), 1.0));
+  Material m = test::elastic_material();
+  m.contact.kt = m.contact.mu = m.contact.gamma_n = m.contact.gamma_t = 0.0;  // zero is in range for these
+  EXPECT_NO_THROW(build(m, 0.25));
+  const struct {
+    double Material::*field;
+    double ContactParams::*param;
+    double value;
+    const char* expected;
+  } cases[] = {{&Material::density, nullptr, 0.0, "density must be > 0"},
+               {nullptr, &ContactParams::kn, 0.0, "kn must be > 0"},
+               {nullptr, &ContactParams::kn, std::numeric_limits<double>::infinity(), "kn must be > 0 and finite"},
+               {nullptr, &ContactParams::kt, -1.0, "kt must be >= 0"},
+               {nullptr, &ContactParams::mu, std::nan(""), "mu must be >= 0 and finite"},
+               {nullptr, &ContactParams::gamma_n, -1.0, "gamma_n must be >= 0"},
+               {nullptr, &ContactParams::gamma_t, -1.0, "gamma_t must be >= 0"}};
+  for (const auto& c : cases) {
+    Material bad = test::elastic_material();
+    bad.name = "sand";
+    if (c.field)
+      bad.*c.field = c.value;
+    else
+      bad.contact.*c.param = c.value;
+    const std::string what = refusal(bad, 0.25);
+    EXPECT_NE(what.find(std::string("material 'sand': ") + c.expected), std::string::npos) << what;
+  }
+  for (double f : {0.0, -0.1, 1.01, std::nan("")})
+    EXPECT_NE(refusal(test::elastic_material(), f).find("max_overlap_fraction"), std::string::npos) << f;
 }
 
 TEST(Guards, NonFiniteStateNamesTheGrain) {

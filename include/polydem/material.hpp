@@ -22,6 +22,16 @@ struct Material {
   ContactParams contact;
 };
 
+/// The first parameter of m outside its range, as {key, reason} ("kn", "must be > 0 and
+/// finite (got -1)"), or {} when all are in range: density and k_n positive, k_t, mu and
+/// the damping rates at least zero, all finite (the ranges the scene file enforces).
+/// World refuses such a material, and a checkpoint names the key.
+struct MaterialRangeError {
+  std::string key, reason;
+  explicit operator bool() const { return !key.empty(); }
+};
+MaterialRangeError material_range_error(const Material& m);
+
 /// Contact parameters of a pair of materials. Same material: its own parameters.
 /// Different materials: stiffnesses combine in series (two springs meeting at the
 /// contact), friction takes the smaller value (the weaker surface slips first) and
