@@ -9,6 +9,13 @@
 #include <omp.h>
 #endif
 
+#include <sys/resource.h>
+
+#include <cstdlib>  // defines __GLIBC__ on glibc
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "polydem/heap_policy.hpp"
 #include "polydem/state_hash.hpp"
 #include "step_scene.hpp"
@@ -50,6 +57,54 @@ void BM_Step(benchmark::State& state) {
 #endif
 }
 
+// One Verlet rebuild (Broadphase::rebuild: the candidate search and PairList::replace)
+// of the settled packing. Third argument 1: with the heap policy above, so each rebuild
+// maps and faults in its transients afresh; 0: with glibc's mmap and trim thresholds at
+// 64 MiB for the benchmark's duration, so the heap keeps them. `faults` counts the minor page
+// faults per rebuild (docs/performance.md, "Page faults of the rebuilds"). Results do not
+// depend on the thread count (the same keys in the same order); the label is the
+// world's hash.
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+void BM_VerletRebuild(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(1));
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(threads);
+#endif
+  polydem::bench::StepSceneOptions so;
+  so.side = static_cast<int>(state.range(0));
+  auto w = polydem::bench::make_step_world(so);
+  const bool parallel = w->grains.size() >= w->settings().parallel_min_grains;  // as World::parallel()
+  std::int64_t rebuilds = 0;
+  const bool policy = state.range(2) != 0;
+  const auto thresholds = [](int mmap, int trim) {
+#if defined(__GLIBC__)
+    mallopt(M_MMAP_THRESHOLD, mmap);
+    mallopt(M_TRIM_THRESHOLD, trim);
+#else
+    (void)mmap, (void)trim;
+#endif
+  };
+  if (!policy) thresholds(64 << 20, 64 << 20);
+  w->broadphase.rebuild(w->grains, w->pairs, parallel);  // (the heap then holds the transients)
+  const long f0 = minor_faults();
+  for (auto _ : state) {
+    w->broadphase.rebuild(w->grains, w->pairs, parallel);
+    ++rebuilds;
+  }
+  if (!policy) thresholds(128 << 10, 128 << 10);  // use_returning_heap's (glibc's default trim threshold)
+  state.counters["faults"] = static_cast<double>(minor_faults() - f0) / static_cast<double>(rebuilds);
+  state.counters["grains"] = static_cast<double>(w->grains.size());
+  state.counters["threads"] = threads;
+  state.SetLabel("hash=" + polydem::hash_hex(polydem::state_hash(*w)));
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
 }  // namespace
 
 // args: grid side (20 -> 400 grains, 63 -> 3969, 200 -> 40,000), OpenMP threads. The
@@ -59,3 +114,11 @@ void BM_Step(benchmark::State& state) {
 BENCHMARK(BM_Step)->Args({20, 1})->Iterations(2000)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Step)->Args({64, 1})->Args({64, 2})->Iterations(500)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Step)->Args({200, 1})->Args({200, 2})->Iterations(100)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VerletRebuild)
+    ->Args({200, 1, 1})
+    ->Args({200, 2, 1})
+    ->Args({200, 1, 0})
+    ->Args({200, 2, 0})
+    ->Iterations(20)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
