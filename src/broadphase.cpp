@@ -127,24 +127,30 @@ std::vector<std::uint64_t> find_candidate_pairs(const Grains& g, double skin, bo
 #ifdef _OPENMP
     if (parallel) threads = omp_get_max_threads();
 #endif
+    keys.reserve(4 * small.size());
     if (threads <= 1) {
-      keys.reserve(4 * small.size());
       pairs_of(0, small.size(), keys);
     } else {
       // Contiguous slices of `small`, one per thread, concatenated in slice order: the
-      // same list as the serial loop, whatever the number of threads.
+      // same list as the serial loop, whatever the number of threads. The first slice's
+      // pairs are written straight into the list, reserved above for all of them (the
+      // reserve is address space: a large block is mapped, and only the pages written
+      // are resident), so only the other slices are copied.
+      // Copying all of them into a third array was the peak of a two-thread run (~28
+      // B/grain at 40,000 grains; docs/performance.md, "Page faults of the rebuilds").
       std::vector<std::vector<std::uint64_t>> part(static_cast<std::size_t>(threads));
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
       for (int t = 0; t < threads; ++t) {
         const std::size_t a = small.size() * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads);
         const std::size_t b = small.size() * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
-        part[static_cast<std::size_t>(t)].reserve(4 * (b - a));
-        pairs_of(a, b, part[static_cast<std::size_t>(t)]);
+        std::vector<std::uint64_t>& out = t == 0 ? keys : part[static_cast<std::size_t>(t)];
+        if (t > 0) out.reserve(4 * (b - a));
+        pairs_of(a, b, out);
       }
-      std::size_t total = 0;
-      for (const auto& p : part) total += p.size();
-      keys.reserve(total);
-      for (const auto& p : part) keys.insert(keys.end(), p.begin(), p.end());
+      for (std::size_t t = 1; t < part.size(); ++t) {
+        keys.insert(keys.end(), part[t].begin(), part[t].end());
+        std::vector<std::uint64_t>().swap(part[t]);  // freed at once
+      }
     }
   }
   for (std::uint32_t L : large)
