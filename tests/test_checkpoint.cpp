@@ -259,8 +259,10 @@ TEST(Checkpoint, DamagedFilesAreRefusedWithTheReason) {
       EXPECT_NE(what.find(c.key), std::string::npos) << c.key << ": " << what;
       EXPECT_NE(what.find(c.got), std::string::npos) << c.key << ": " << what;
       EXPECT_EQ(what.rfind("edited.bin", 0), 0u) << what;
-      // An in-range value at the same offset restores, into the field named.
-      const double ok = 0.5 * c.get(w) + 0.125;
+      // An in-range value at the same offset restores, into the field named (a value
+      // other than the field's own: 0.25 -> 0.1875, 0 -> 0.0625).
+      const double ok = 0.5 * c.get(w) + 0.0625;
+      ASSERT_NE(ok, c.get(w)) << c.key;
       std::string edited = sec;
       std::memcpy(edited.data() + c.at, &ok, 8);
       EXPECT_EQ(c.get(deserialize_world(edited, "x")), ok) << c.key;
