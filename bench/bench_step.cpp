@@ -77,7 +77,7 @@ void BM_VerletRebuild(benchmark::State& state) {
   polydem::bench::StepSceneOptions so;
   so.side = static_cast<int>(state.range(0));
   auto w = polydem::bench::make_step_world(so);
-  const bool parallel = w->grains.size() >= w->settings().parallel_min_grains;  // as World::parallel()
+  const bool parallel = w->parallel();
   std::int64_t rebuilds = 0;
   const bool policy = state.range(2) != 0;
   const auto thresholds = [](int mmap, int trim) {

@@ -207,7 +207,7 @@ World deserialize_world(std::string_view bytes, const std::string& file) {
   if (!std::isfinite(st.skin) || st.skin < 0.0) bad("skin", "must be finite and >= 0");
   if (!(st.dt > 0.0) || !std::isfinite(st.dt)) bad("dt", "time step must be positive and finite");
   if (!finite(st.gravity)) bad("gravity", "not finite");
-  if (!(st.max_overlap_fraction > 0.0 && st.max_overlap_fraction <= 1.0))
+  if (!WorldSettings::overlap_fraction_in_range(st.max_overlap_fraction))
     bad("max_overlap_fraction", "must be in (0, 1] (the scene file's range)");
 
   const auto nmat = r.get<std::uint64_t>("materials");

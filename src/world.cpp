@@ -151,7 +151,7 @@ World::World(Grains g, std::vector<Material> materials, WorldSettings settings, 
   for (const Material& m : materials_)
     if (const MaterialRangeError e = material_range_error(m))
       throw std::invalid_argument("material '" + m.name + "': " + e.key + " " + e.reason);
-  if (!(settings_.max_overlap_fraction > 0.0 && settings_.max_overlap_fraction <= 1.0))
+  if (!WorldSettings::overlap_fraction_in_range(settings_.max_overlap_fraction))
     throw std::invalid_argument("max_overlap_fraction must be in (0, 1]");
   for (std::uint16_t m : grains.material)
     if (m >= materials_.size()) throw std::invalid_argument("grain refers to an undefined material");

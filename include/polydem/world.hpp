@@ -71,6 +71,10 @@ struct WorldSettings {
   /// makes threads a loss (run one simulation per core instead). Results are identical
   /// either way.
   std::size_t parallel_min_grains = 4000;
+
+  /// max_overlap_fraction's range, (0, 1] (the scene file's): World refuses others, and
+  /// the checkpoint reader names the key.
+  static bool overlap_fraction_in_range(double f) { return f > 0.0 && f <= 1.0; }
 };
 
 class World {
@@ -125,9 +129,10 @@ class World {
   /// energy books untouched), so that a run starts without an integrator transient.
   /// Called by the constructor; call again after attaching external loads.
   void initialize_accelerations();
+  /// Whether the step's passes open OpenMP regions (from parallel_min_grains grains).
+  bool parallel() const { return grains.size() >= settings_.parallel_min_grains; }
 
  private:
-  bool parallel() const { return grains.size() >= settings_.parallel_min_grains; }
   bool predict();  // returns whether the Verlet list must be rebuilt
   void clear_forces();
   // step_path: the step's own call, whose predictor has measured the grains' motion, so
