@@ -35,6 +35,7 @@ struct MaterialInput {
   double gammat_over_gamman = 0.33;
   bool gamma_t_given = false;
   int line = 1;
+  int tr_line = 1, ratio_line = 1;  // of the keys the damping rates derive from
   std::string prefix;
 };
 
@@ -51,11 +52,14 @@ MaterialInput read_material(const Tab& t, std::size_t index) {
   if (t.has("kt") && t.has("kt_over_kn")) t.fail("kt_over_kn", "give either kt or kt_over_kn, not both");
   if (t.has("kt")) c.kt = t.non_negative("kt", 0.0);
   else c.kt = t.non_negative("kt_over_kn", 0.33) * c.kn;
+  if (!std::isfinite(c.kt)) t.fail("kt_over_kn", "gives k_t = kt_over_kn * kn = inf (overflow)");
   c.mu = t.non_negative("mu", 0.25);
   if (t.has("gamma_n") && t.has("tr_over_ts")) t.fail("tr_over_ts", "give either gamma_n or tr_over_ts, not both");
   if (t.has("gamma_t") && t.has("gammat_over_gamman"))
     t.fail("gammat_over_gamman", "give either gamma_t or gammat_over_gamman, not both");
   in.gammat_over_gamman = t.non_negative("gammat_over_gamman", 0.33);
+  in.tr_line = t.line("tr_over_ts");
+  in.ratio_line = t.line("gammat_over_gamman");
   if (t.has("gamma_n")) {
     c.gamma_n = t.non_negative("gamma_n", 0.0);
   } else {
@@ -291,6 +295,12 @@ Scene load_scene_from_string(const std::string& text, const std::string& path, c
     ContactParams& c = m.m.contact;
     if (m.tr_over_ts) c.gamma_n = sc.t_s > 0.0 ? 1.0 / (*m.tr_over_ts * sc.t_s) : 0.0;
     if (!m.gamma_t_given) c.gamma_t = m.gammat_over_gamman * c.gamma_n;
+    // The derived rates must be in World's range too (material_range_error): a ratio
+    // near 0 or 1e308 overflows them to inf.
+    if (!std::isfinite(c.gamma_n))
+      throw InputError(sc.path, m.tr_line, m.prefix + ".tr_over_ts", "gives gamma_n = inf (overflow)");
+    if (!std::isfinite(c.gamma_t))
+      throw InputError(sc.path, m.ratio_line, m.prefix + ".gammat_over_gamman", "gives gamma_t = inf (overflow)");
     sc.materials.push_back(m.m);
   }
 

@@ -130,12 +130,14 @@ TEST(Scene, MalformedScenesAreRefusedWithFileLineAndKey) {
   const std::string grain = "[[grain]]\nbox = { center = [0.0, 0.0], width = 0.001, height = 0.001 }\n";
   const std::string sim = "[simulation]\ndt = 1e-7\nsteps = 10\n";
   const std::vector<BadCase> cases = {
-      {"unknown_key", "[simulation]\ndt = 1e-7\nsteps = 10\nsteps_per_frame = 3\n" + grain, 4, "simulation.steps_per_frame"},
+      {"unknown_key", "[simulation]\ndt = 1e-7\nsteps = 10\nsteps_per_frame = 3\n" + grain, 4,
+       "simulation.steps_per_frame"},
       {"unknown_top_key", sim + "[simulaton]\n" + grain, 4, "simulaton"},
       {"unknown_material_key", sim + "[[material]]\nname = \"a\"\n[[material]]\nname = \"b\"\nknn = 1e6\n" + grain, 8,
        "material[1].knn"},
-      {"unknown_inline_key", sim + "[[grain]]\nbox = { center = [0.0, 0.0], width = 0.001, height = 0.001, radius = 1 }\n",
-       5, "grain[0].box.radius"},
+      {"unknown_inline_key",
+       sim + "[[grain]]\nbox = { center = [0.0, 0.0], width = 0.001, height = 0.001, radius = 1 }\n", 5,
+       "grain[0].box.radius"},
       {"wrong_type", sim + "[[material]]\nkn = \"stiff\"\n" + grain, 5, "material[0].kn"},
       {"wrong_type_integer", "[simulation]\ndt = 1e-7\nsteps = 10.5\n" + grain, 3, "simulation.steps"},
       {"negative_kn", sim + "[[material]]\nname = \"m\"\nkn = -160e6\n" + grain, 6, "material[0].kn"},
@@ -145,8 +147,7 @@ TEST(Scene, MalformedScenesAreRefusedWithFileLineAndKey) {
       {"zero_nx", sim + "[sample]\nny = 4\nnx = 0\n", 6, "sample.nx"},
       {"nan_density", sim + "[[material]]\ndensity = nan\n" + grain, 5, "material[0].density"},
       {"inf_gravity", "[simulation]\ndt = 1e-7\nsteps = 10\ngravity = [0.0, -inf]\n" + grain, 4, "simulation.gravity"},
-      {"clockwise_polygon",
-       sim + "[[grain]]\nvertices = [[0.0, 0.0], [0.0, 0.001], [0.001, 0.001], [0.001, 0.0]]\n", 5,
+      {"clockwise_polygon", sim + "[[grain]]\nvertices = [[0.0, 0.0], [0.0, 0.001], [0.001, 0.001], [0.001, 0.0]]\n", 5,
        "grain[0].vertices"},
       {"nonconvex_polygon",
        sim + grain + "[[grain]]\nvertices = [[0.0, 0.0], [0.002, 0.0], [0.0005, 0.0005], [0.0, 0.002]]\n", 7,
@@ -160,6 +161,12 @@ TEST(Scene, MalformedScenesAreRefusedWithFileLineAndKey) {
       {"dt_factor_above_critical", "[simulation]\nsteps = 10\ndt_factor = 2.0\n" + grain, 3, "simulation.dt_factor"},
       // Fuzzing finding: dt_factor * t_s underflowed to 0 and the World threw std::invalid_argument.
       {"dt_factor_underflows", "[simulation]\nsteps = 10\ndt_factor = 5e-324\n" + grain, 3, "simulation.dt_factor"},
+      // Fuzzing finding: a ratio that overflows a derived parameter to inf reached World,
+      // which threw std::invalid_argument.
+      {"kt_overflows", sim + "[[material]]\nkt_over_kn = 0.331e308\n" + grain, 5, "material[0].kt_over_kn"},
+      {"gamma_n_overflows", sim + "[[material]]\ntr_over_ts = 1e-320\n" + grain, 5, "material[0].tr_over_ts"},
+      {"gamma_t_overflows", sim + "[[material]]\ntr_over_ts = 1e-300\ngammat_over_gamman = 1e300\n" + grain, 6,
+       "material[0].gammat_over_gamman"},
       {"both_dt_and_factor", "[simulation]\ndt = 1e-7\ndt_factor = 0.05\nsteps = 10\n" + grain, 3,
        "simulation.dt_factor"},
       {"no_length", "[simulation]\ndt = 1e-7\n" + grain, 1, "simulation"},
