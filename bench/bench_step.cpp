@@ -11,13 +11,19 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>  // defines __GLIBC__ on glibc
+#include <memory>
+#include <string>
+#include <vector>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
 
 #include "polydem/heap_policy.hpp"
 #include "polydem/state_hash.hpp"
+#include "pin_cpu.hpp"
 #include "step_scene.hpp"
 
 namespace {
@@ -105,6 +111,92 @@ void BM_VerletRebuild(benchmark::State& state) {
 #endif
 }
 
+// The two-thread speed-up as a paired measurement (docs/performance.md, "Two threads at
+// 40,000 grains"). On this VM the speed of a vCPU for the 40,000-grain step changes by
+// up to ~35 % within minutes, and the two vCPUs need not run at the same speed, so
+// BM_Step/200/1 and BM_Step/200/2, seconds apart and with the one-thread run on either
+// vCPU, can each catch another phase. Here three worlds of the same scene step in turn,
+// `block` steps each per round (an iteration): world A on one thread pinned to the first
+// allowed CPU, world B on one thread pinned to the second, world C on two threads (the
+// main thread unpinned again). All three do the same work (the same states, hence the same
+// rebuilds), within a second of each other. Per round: r0, r1 the one-thread rates on the
+// two CPUs, r2 the two-thread rate. Counters (medians over the rounds): `speedup`
+// r2 / ((r0 + r1) / 2), against one thread on the mean of the two vCPUs; `vs_faster`
+// r2 / max(r0, r1); `asymmetry` max(r0, r1) / min(r0, r1); with the smallest and largest
+// speed-up and how many rounds reached 1.8 (issue 5). The three worlds must end with the
+// same bits (the label; an error if they differ).
+void BM_StepTwoThreadsAlternated(benchmark::State& state) {
+  const std::vector<int> allowed = polydem::bench::allowed_cpus();
+  if (allowed.size() < 2) {
+    state.SkipWithError("needs two allowed CPUs (sched_getaffinity)");
+    return;
+  }
+  const int cpu[2] = {allowed[0], allowed[1]};
+  const auto pin = [&](int c) { return polydem::bench::run_on(c >= 0 ? std::vector<int>{c} : allowed); };
+  polydem::bench::StepSceneOptions so;
+  so.side = static_cast<int>(state.range(0));
+  const int block = static_cast<int>(state.range(1));
+  // The worlds settle on the default threads before anything is pinned, so the OpenMP
+  // team's threads are made with every allowed CPU (a thread inherits its maker's set).
+  std::unique_ptr<polydem::World> world[3];
+  for (auto& w : world) w = polydem::bench::make_step_world(so);
+  const double grain_steps = static_cast<double>(block) * static_cast<double>(world[0]->grains.size());
+  // Rate of `block` steps of world w on `threads` threads, the main thread on CPU c (-1: any allowed).
+  const auto run = [&](int w, int threads, int c) {
+    if (!pin(c)) state.SkipWithError("sched_setaffinity failed");
+#ifdef POLYDEM_HAVE_OPENMP
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < block; ++k) world[w]->step();
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return grain_steps / t;
+  };
+  std::vector<double> speedup, vs_faster, asymmetry, r0s, r1s, r2s;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double r0 = run(0, 1, cpu[0]), r1 = run(1, 1, cpu[1]), r2 = run(2, 2, -1);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    speedup.push_back(r2 / (0.5 * (r0 + r1)));
+    vs_faster.push_back(r2 / std::max(r0, r1));
+    asymmetry.push_back(std::max(r0, r1) / std::min(r0, r1));
+    r0s.push_back(r0);
+    r1s.push_back(r1);
+    r2s.push_back(r2);
+  }
+  pin(-1);
+#ifdef POLYDEM_HAVE_OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+  const std::string h = polydem::hash_hex(polydem::state_hash(*world[0]));
+  for (int w = 1; w < 3; ++w) {
+    const std::string hw = polydem::hash_hex(polydem::state_hash(*world[w]));
+    if (hw != h)
+      state.SkipWithError(
+          ("world A (one thread) ended with hash " + h + ", world " + std::string(1, char('A' + w)) + " with " + hw)
+              .c_str());
+  }
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size();
+    return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+  };
+  state.counters["speedup"] = median(speedup);
+  state.counters["min"] = *std::min_element(speedup.begin(), speedup.end());
+  state.counters["max"] = *std::max_element(speedup.begin(), speedup.end());
+  state.counters["rounds_at_1.8"] =
+      static_cast<double>(std::count_if(speedup.begin(), speedup.end(), [](double r) { return r >= 1.8; }));
+  state.counters["rounds"] = static_cast<double>(speedup.size());
+  state.counters["vs_faster"] = median(vs_faster);
+  state.counters["asymmetry"] = median(asymmetry);
+  state.counters["rate_cpu" + std::to_string(cpu[0])] = median(r0s);
+  state.counters["rate_cpu" + std::to_string(cpu[1])] = median(r1s);
+  state.counters["rate_two_threads"] = median(r2s);
+  state.SetLabel("hash=" + h);
+}
+
 }  // namespace
 
 // args: grid side (20 -> 400 grains, 63 -> 3969, 200 -> 40,000), OpenMP threads. The
@@ -122,3 +214,9 @@ BENCHMARK(BM_VerletRebuild)
     ->Iterations(20)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+// args: grid side, steps per block. 20 rounds of 3 x 20 steps, ~17 s at 40,000 grains;
+// 400 steps per world, a multiple of the membrane rebuild period.
+BENCHMARK(BM_StepTwoThreadsAlternated)->Args({200, 20})->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+// A short run at 4096 grains for the test suite (bench_two_threads_alternated): it keeps
+// the benchmark working and checks its worlds' bits, not the speed.
+BENCHMARK(BM_StepTwoThreadsAlternated)->Args({64, 5})->Iterations(4)->UseManualTime()->Unit(benchmark::kMillisecond);

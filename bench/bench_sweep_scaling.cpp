@@ -13,10 +13,15 @@
 //
 //   ./build/bench/polydem_bench --benchmark_filter=ProbeScaling
 //
-// Counters: one_probe_s (one probe, one thread), n_probes_s (N probes on C threads),
-// ratio = n_probes_s / ((N / C) one_probe_s): 1 is perfect scaling, the target is <= 1.1.
+// Counters: one_probe_s (one probe, one thread: the mean over the C CPUs, each pinned;
+// one_probe_cpuK_s each), n_probes_s (N probes on C threads), ratio = n_probes_s /
+// ((N / C) one_probe_s): 1 is perfect scaling, the target is <= 1.1; ratio_vs_faster
+// takes the fastest CPU's probe instead; ratio_vs_schedule = n_probes_s over the
+// shortest time N probes could take at the C CPUs' measured speeds (what the sweep's
+// dispatch and threads cost, apart from vCPUs the host runs at different speeds).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 #include <cmath>
@@ -28,6 +33,7 @@
 #include "polydem/probe.hpp"
 #include "polydem/read_file.hpp"
 #include "polydem/stress_path.hpp"
+#include "pin_cpu.hpp"
 
 namespace {
 
@@ -69,27 +75,67 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 /// range(0) = C threads, range(1) = N probes.
+///
+/// The reference, one probe on one thread, is taken on each of the first C CPUs the
+/// process may use, pinned, and their times averaged: this VM's vCPUs need not run at
+/// the same speed (docs/performance.md, "Sweep scaling"), and an unpinned probe would
+/// time whichever the scheduler chose. With C = 1 everything runs on the first CPU.
 void BM_ProbeScaling(benchmark::State& st) {
   const int cores = static_cast<int>(st.range(0));
   const int n = static_cast<int>(st.range(1));
+  const std::vector<int> allowed = bench::allowed_cpus();
+  if (allowed.size() < static_cast<std::size_t>(cores)) {
+    st.SkipWithError("fewer allowed CPUs than C (sched_getaffinity)");
+    return;
+  }
   const Base& b = base();
   const double amplitude = b.cfg.probes.amplitude_over_p * b.cfg.p0;
   const std::vector<double> all = probe_directions(n);
-  double one = 0.0, many = 0.0;
+  std::vector<double> one(static_cast<std::size_t>(cores));
+  double many = 0.0;
   for (auto _ : st) {
-    auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(run_probes(*b.state, b.cfg, {all[0]}, amplitude, 1));
-    one = seconds_since(t0);
-    t0 = std::chrono::steady_clock::now();
+    double total = 0.0;
+    for (int c = 0; c < cores; ++c) {
+      if (!bench::run_on({allowed[static_cast<std::size_t>(c)]})) st.SkipWithError("sched_setaffinity failed");
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(run_probes(*b.state, b.cfg, {all[0]}, amplitude, 1));
+      one[static_cast<std::size_t>(c)] = seconds_since(t0);
+      total += one[static_cast<std::size_t>(c)];
+    }
+    // The N probes' threads inherit the caller's CPUs: all C of them (one stays pinned).
+    if (cores > 1) bench::run_on(allowed);
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(run_probes(*b.state, b.cfg, all, amplitude, cores));
     many = seconds_since(t0);
-    st.SetIterationTime(one + many);
+    st.SetIterationTime(total + many);
   }
+  bench::run_on(allowed);
+  double mean = 0.0, fastest = one[0];
+  for (int c = 0; c < cores; ++c) {
+    const double t = one[static_cast<std::size_t>(c)];
+    st.counters["one_probe_cpu" + std::to_string(allowed[static_cast<std::size_t>(c)]) + "_s"] = t;
+    mean += t / cores;
+    fastest = std::min(fastest, t);
+  }
+  // The shortest time N probes can take on these C CPUs at the speeds just measured:
+  // each probe in turn to the CPU that would finish it first (optimal for equal jobs).
+  // On equal CPUs it is (N / C) one_probe_s when C divides N, the reference.
+  std::vector<double> finish(static_cast<std::size_t>(cores), 0.0);
+  for (int k = 0; k < n; ++k) {
+    std::size_t best = 0;
+    for (std::size_t c = 1; c < finish.size(); ++c)
+      if (finish[c] + one[c] < finish[best] + one[best]) best = c;
+    finish[best] += one[best];
+  }
+  const double schedule = *std::max_element(finish.begin(), finish.end());
+  const double share = static_cast<double>(n) / cores;
   st.counters["C"] = cores;
   st.counters["N"] = n;
-  st.counters["one_probe_s"] = one;
+  st.counters["one_probe_s"] = mean;
   st.counters["n_probes_s"] = many;
-  st.counters["ratio"] = many / (static_cast<double>(n) / cores * one);
+  st.counters["ratio"] = many / (share * mean);
+  st.counters["ratio_vs_faster"] = many / (share * fastest);
+  st.counters["ratio_vs_schedule"] = many / schedule;
 }
 
 BENCHMARK(BM_ProbeScaling)
