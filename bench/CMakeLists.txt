@@ -11,7 +11,8 @@ add_executable(polydem_step_profile step_profile.cpp)
 add_test(NAME bench_two_threads_alternated COMMAND polydem_bench
   "--benchmark_filter=^BM_StepTwoThreadsAlternated/64/5/")
 set_tests_properties(bench_two_threads_alternated PROPERTIES LABELS fast TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "rounds=4 .*hash=[0-9a-f]+" FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+  PASS_REGULAR_EXPRESSION "rounds=4 .*hash=[0-9a-f]+" FAIL_REGULAR_EXPRESSION "ERROR OCCURRED"
+  SKIP_REGULAR_EXPRESSION "needs two allowed CPUs")
 target_link_libraries(polydem_step_profile PRIVATE polydem_core)
 # The step-against-clip script (docs/performance.md, "The step against the clip") runs on
 # the built benchmark, one short run; and it names the option of a bad argument.

@@ -113,12 +113,12 @@ void BM_VerletRebuild(benchmark::State& state) {
 
 // The two-thread speed-up as a paired measurement (docs/performance.md, "Two threads at
 // 40,000 grains"). On this VM the speed of a vCPU for the 40,000-grain step changes by
-// up to ~35 % within minutes, and the two vCPUs need not run at the same speed, so
+// up to ~40 % within minutes, and the two vCPUs need not run at the same speed, so
 // BM_Step/200/1 and BM_Step/200/2, seconds apart and with the one-thread run on either
 // vCPU, can each catch another phase. Here three worlds of the same scene step in turn,
 // `block` steps each per round (an iteration): world A on one thread pinned to the first
-// allowed CPU, world B on one thread pinned to the second, world C on two threads (the
-// main thread unpinned again). All three do the same work (the same states, hence the same
+// allowed CPU, world B on one thread pinned to the second, world C on two threads on
+// those two CPUs. All three do the same work (the same states, hence the same
 // rebuilds), within a second of each other. Per round: r0, r1 the one-thread rates on the
 // two CPUs, r2 the two-thread rate. Counters (medians over the rounds): `speedup`
 // r2 / ((r0 + r1) / 2), against one thread on the mean of the two vCPUs; `vs_faster`
@@ -132,18 +132,25 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
     return;
   }
   const int cpu[2] = {allowed[0], allowed[1]};
-  const auto pin = [&](int c) { return polydem::bench::run_on(c >= 0 ? std::vector<int>{c} : allowed); };
+  const std::vector<int> both = {cpu[0], cpu[1]};
+  // The whole run on the two CPUs: the worlds settle on the default threads after this,
+  // so the OpenMP team's threads are made with these two CPUs (a thread inherits its
+  // maker's set); the main thread is then pinned to one of them in turn.
+  if (!polydem::bench::run_on(both)) {
+    state.SkipWithError("sched_setaffinity failed");
+    return;
+  }
+  const auto pin = [&](int c) { return polydem::bench::run_on(c >= 0 ? std::vector<int>{c} : both); };
   polydem::bench::StepSceneOptions so;
   so.side = static_cast<int>(state.range(0));
   const int block = static_cast<int>(state.range(1));
-  // The worlds settle on the default threads before anything is pinned, so the OpenMP
-  // team's threads are made with every allowed CPU (a thread inherits its maker's set).
   std::unique_ptr<polydem::World> world[3];
   for (auto& w : world) w = polydem::bench::make_step_world(so);
   const double grain_steps = static_cast<double>(block) * static_cast<double>(world[0]->grains.size());
-  // Rate of `block` steps of world w on `threads` threads, the main thread on CPU c (-1: any allowed).
+  // Rate of `block` steps of world w on `threads` threads, the main thread on CPU c (-1:
+  // either of the two); 0 if it could not be pinned.
   const auto run = [&](int w, int threads, int c) {
-    if (!pin(c)) state.SkipWithError("sched_setaffinity failed");
+    if (!pin(c)) return 0.0;
 #ifdef POLYDEM_HAVE_OPENMP
     omp_set_num_threads(threads);
 #else
@@ -158,6 +165,10 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     const double r0 = run(0, 1, cpu[0]), r1 = run(1, 1, cpu[1]), r2 = run(2, 2, -1);
+    if (r0 == 0.0 || r1 == 0.0 || r2 == 0.0) {
+      state.SkipWithError("sched_setaffinity failed");
+      break;
+    }
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     speedup.push_back(r2 / (0.5 * (r0 + r1)));
     vs_faster.push_back(r2 / std::max(r0, r1));
@@ -166,17 +177,19 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
     r1s.push_back(r1);
     r2s.push_back(r2);
   }
-  pin(-1);
+  polydem::bench::run_on(allowed);
 #ifdef POLYDEM_HAVE_OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
+  if (speedup.empty()) return;  // skipped with its error above
   const std::string h = polydem::hash_hex(polydem::state_hash(*world[0]));
-  for (int w = 1; w < 3; ++w) {
-    const std::string hw = polydem::hash_hex(polydem::state_hash(*world[w]));
-    if (hw != h)
-      state.SkipWithError(
-          ("world A (one thread) ended with hash " + h + ", world " + std::string(1, char('A' + w)) + " with " + hw)
-              .c_str());
+  const std::string hb = polydem::hash_hex(polydem::state_hash(*world[1]));
+  const std::string hc = polydem::hash_hex(polydem::state_hash(*world[2]));
+  if (hb != h || hc != h) {
+    state.SkipWithError(("the worlds ended with other bits: A (one thread, CPU " + std::to_string(cpu[0]) + ") " + h +
+                         ", B (one thread, CPU " + std::to_string(cpu[1]) + ") " + hb + ", C (two threads) " + hc)
+                            .c_str());
+    return;
   }
   const auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());

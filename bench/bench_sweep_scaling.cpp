@@ -17,7 +17,7 @@
 // one_probe_cpuK_s each), n_probes_s (N probes on C threads), ratio = n_probes_s /
 // ((N / C) one_probe_s): 1 is perfect scaling, the target is <= 1.1; ratio_vs_faster
 // takes the fastest CPU's probe instead; ratio_vs_schedule = n_probes_s over the
-// shortest time N probes could take at the C CPUs' measured speeds (what the sweep's
+// shortest time N probes could take at the C CPUs' measured speeds, each probe on one CPU (what the sweep's
 // dispatch and threads cost, apart from vCPUs the host runs at different speeds).
 #include <benchmark/benchmark.h>
 
@@ -91,35 +91,45 @@ void BM_ProbeScaling(benchmark::State& st) {
   const Base& b = base();
   const double amplitude = b.cfg.probes.amplitude_over_p * b.cfg.p0;
   const std::vector<double> all = probe_directions(n);
+  const std::vector<int> used(allowed.begin(), allowed.begin() + cores);
   std::vector<double> one(static_cast<std::size_t>(cores));
   double many = 0.0;
+  bool pinned = true;
   for (auto _ : st) {
     double total = 0.0;
-    for (int c = 0; c < cores; ++c) {
-      if (!bench::run_on({allowed[static_cast<std::size_t>(c)]})) st.SkipWithError("sched_setaffinity failed");
+    for (int c = 0; c < cores && pinned; ++c) {
+      pinned = bench::run_on({used[static_cast<std::size_t>(c)]});
       const auto t0 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(run_probes(*b.state, b.cfg, {all[0]}, amplitude, 1));
       one[static_cast<std::size_t>(c)] = seconds_since(t0);
       total += one[static_cast<std::size_t>(c)];
     }
-    // The N probes' threads inherit the caller's CPUs: all C of them (one stays pinned).
-    if (cores > 1) bench::run_on(allowed);
+    // The N probes' threads inherit the caller's CPUs: the C measured ones for C > 1; with
+    // C = 1 the caller stays on the first CPU, where its reference ran.
+    if (pinned && cores > 1) pinned = bench::run_on(used);
+    if (!pinned) {
+      st.SkipWithError("sched_setaffinity failed");
+      break;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(run_probes(*b.state, b.cfg, all, amplitude, cores));
     many = seconds_since(t0);
     st.SetIterationTime(total + many);
   }
   bench::run_on(allowed);
+  if (!pinned) return;
   double mean = 0.0, fastest = one[0];
   for (int c = 0; c < cores; ++c) {
     const double t = one[static_cast<std::size_t>(c)];
-    st.counters["one_probe_cpu" + std::to_string(allowed[static_cast<std::size_t>(c)]) + "_s"] = t;
+    st.counters["one_probe_cpu" + std::to_string(used[static_cast<std::size_t>(c)]) + "_s"] = t;
     mean += t / cores;
     fastest = std::min(fastest, t);
   }
-  // The shortest time N probes can take on these C CPUs at the speeds just measured:
-  // each probe in turn to the CPU that would finish it first (optimal for equal jobs).
-  // On equal CPUs it is (N / C) one_probe_s when C divides N, the reference.
+  // The shortest time N probes can take on these C CPUs at the speeds just measured, each
+  // probe on one CPU: each in turn to the CPU that would finish it first (optimal for
+  // equal jobs). On equal CPUs it is (N / C) one_probe_s when C divides N, the issue's
+  // reference. (A thread that migrates between CPUs, or a change of speed since the
+  // reference ran, can beat it a little: ratio_vs_schedule below 1.)
   std::vector<double> finish(static_cast<std::size_t>(cores), 0.0);
   for (int k = 0; k < n; ++k) {
     std::size_t best = 0;
