@@ -6,6 +6,7 @@ target_link_libraries(polydem_bench PRIVATE polydem_core benchmark::benchmark be
 target_compile_definitions(polydem_bench PRIVATE POLYDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Per-stage profile, memory per grain and state hash of the whole-step scene.
 add_executable(polydem_step_profile step_profile.cpp)
+target_link_libraries(polydem_step_profile PRIVATE polydem_core)
 # The paired two-thread benchmark's short size: its one- and two-thread worlds must end
 # with the same bits (it reports an error otherwise).
 add_test(NAME bench_two_threads_alternated COMMAND polydem_bench
@@ -13,7 +14,6 @@ add_test(NAME bench_two_threads_alternated COMMAND polydem_bench
 set_tests_properties(bench_two_threads_alternated PROPERTIES LABELS fast TIMEOUT 300
   PASS_REGULAR_EXPRESSION "rounds=4 .*hash=[0-9a-f]+" FAIL_REGULAR_EXPRESSION "ERROR OCCURRED"
   SKIP_REGULAR_EXPRESSION "needs two allowed CPUs")
-target_link_libraries(polydem_step_profile PRIVATE polydem_core)
 # The step-against-clip script (docs/performance.md, "The step against the clip") runs on
 # the built benchmark, one short run; and it names the option of a bad argument.
 if(EXISTS /usr/bin/python3)
