@@ -161,7 +161,10 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return grain_steps / t;
   };
-  std::vector<double> speedup, vs_faster, asymmetry, r0s, r1s, r2s;
+  struct Round {
+    double r0, r1, r2;  // one thread on cpu[0], on cpu[1]; two threads
+  };
+  std::vector<Round> rounds;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     const double r0 = run(0, 1, cpu[0]), r1 = run(1, 1, cpu[1]), r2 = run(2, 2, -1);
@@ -170,18 +173,13 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
       break;
     }
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    speedup.push_back(r2 / (0.5 * (r0 + r1)));
-    vs_faster.push_back(r2 / std::max(r0, r1));
-    asymmetry.push_back(std::max(r0, r1) / std::min(r0, r1));
-    r0s.push_back(r0);
-    r1s.push_back(r1);
-    r2s.push_back(r2);
+    rounds.push_back({r0, r1, r2});
   }
   polydem::bench::run_on(allowed);
 #ifdef POLYDEM_HAVE_OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
-  if (speedup.empty()) return;  // skipped with its error above
+  if (rounds.empty()) return;  // skipped with its error above
   const std::string h = polydem::hash_hex(polydem::state_hash(*world[0]));
   const std::string hb = polydem::hash_hex(polydem::state_hash(*world[1]));
   const std::string hc = polydem::hash_hex(polydem::state_hash(*world[2]));
@@ -191,22 +189,30 @@ void BM_StepTwoThreadsAlternated(benchmark::State& state) {
                             .c_str());
     return;
   }
-  const auto median = [](std::vector<double> v) {
+  // f over the rounds, sorted.
+  const auto sorted = [&rounds](auto f) {
+    std::vector<double> v;
+    for (const Round& r : rounds) v.push_back(f(r));
     std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto median = [](const std::vector<double>& v) {
     const std::size_t m = v.size();
     return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
   };
+  const std::vector<double> speedup = sorted([](const Round& r) { return r.r2 / (0.5 * (r.r0 + r.r1)); });
   state.counters["speedup"] = median(speedup);
-  state.counters["min"] = *std::min_element(speedup.begin(), speedup.end());
-  state.counters["max"] = *std::max_element(speedup.begin(), speedup.end());
+  state.counters["min"] = speedup.front();
+  state.counters["max"] = speedup.back();
   state.counters["rounds_at_1.8"] =
       static_cast<double>(std::count_if(speedup.begin(), speedup.end(), [](double r) { return r >= 1.8; }));
-  state.counters["rounds"] = static_cast<double>(speedup.size());
-  state.counters["vs_faster"] = median(vs_faster);
-  state.counters["asymmetry"] = median(asymmetry);
-  state.counters["rate_cpu" + std::to_string(cpu[0])] = median(r0s);
-  state.counters["rate_cpu" + std::to_string(cpu[1])] = median(r1s);
-  state.counters["rate_two_threads"] = median(r2s);
+  state.counters["rounds"] = static_cast<double>(rounds.size());
+  state.counters["vs_faster"] = median(sorted([](const Round& r) { return r.r2 / std::max(r.r0, r.r1); }));
+  state.counters["asymmetry"] =
+      median(sorted([](const Round& r) { return std::max(r.r0, r.r1) / std::min(r.r0, r.r1); }));
+  state.counters["rate_cpu" + std::to_string(cpu[0])] = median(sorted([](const Round& r) { return r.r0; }));
+  state.counters["rate_cpu" + std::to_string(cpu[1])] = median(sorted([](const Round& r) { return r.r1; }));
+  state.counters["rate_two_threads"] = median(sorted([](const Round& r) { return r.r2; }));
   state.SetLabel("hash=" + h);
 }
 

@@ -15,6 +15,7 @@
 #include "toml_table.hpp"
 
 #include "polydem/input_error.hpp"
+#include "polydem/material.hpp"
 #include "polydem/polygon.hpp"
 #include "polydem/read_file.hpp"
 #include "polydem/sample_io.hpp"
@@ -35,8 +36,15 @@ struct MaterialInput {
   double gammat_over_gamman = 0.33;
   bool gamma_t_given = false;
   int line = 1;
-  int tr_line = 1, ratio_line = 1;  // of the keys the damping rates derive from
   std::string prefix;
+  // The key (and its line) each derived parameter comes from, for material_range_error's
+  // refusals: "kt" or "kt_over_kn", "gamma_n" or "tr_over_ts", "gamma_t" or
+  // "gammat_over_gamman".
+  struct Source {
+    std::string key;
+    int line = 1;
+  };
+  Source kt_from, gamma_n_from, gamma_t_from;
 };
 
 MaterialInput read_material(const Tab& t, std::size_t index) {
@@ -52,14 +60,18 @@ MaterialInput read_material(const Tab& t, std::size_t index) {
   if (t.has("kt") && t.has("kt_over_kn")) t.fail("kt_over_kn", "give either kt or kt_over_kn, not both");
   if (t.has("kt")) c.kt = t.non_negative("kt", 0.0);
   else c.kt = t.non_negative("kt_over_kn", 0.33) * c.kn;
-  if (!std::isfinite(c.kt)) t.fail("kt_over_kn", "gives k_t = kt_over_kn * kn = inf (overflow)");
+  const auto source = [&t](const char* given, const char* ratio) {
+    const char* key = t.has(given) ? given : ratio;
+    return MaterialInput::Source{key, t.line(key)};
+  };
+  in.kt_from = source("kt", "kt_over_kn");
+  in.gamma_n_from = source("gamma_n", "tr_over_ts");
+  in.gamma_t_from = source("gamma_t", "gammat_over_gamman");
   c.mu = t.non_negative("mu", 0.25);
   if (t.has("gamma_n") && t.has("tr_over_ts")) t.fail("tr_over_ts", "give either gamma_n or tr_over_ts, not both");
   if (t.has("gamma_t") && t.has("gammat_over_gamman"))
     t.fail("gammat_over_gamman", "give either gamma_t or gammat_over_gamman, not both");
   in.gammat_over_gamman = t.non_negative("gammat_over_gamman", 0.33);
-  in.tr_line = t.line("tr_over_ts");
-  in.ratio_line = t.line("gammat_over_gamman");
   if (t.has("gamma_n")) {
     c.gamma_n = t.non_negative("gamma_n", 0.0);
   } else {
@@ -295,12 +307,16 @@ Scene load_scene_from_string(const std::string& text, const std::string& path, c
     ContactParams& c = m.m.contact;
     if (m.tr_over_ts) c.gamma_n = sc.t_s > 0.0 ? 1.0 / (*m.tr_over_ts * sc.t_s) : 0.0;
     if (!m.gamma_t_given) c.gamma_t = m.gammat_over_gamman * c.gamma_n;
-    // The derived rates must be in World's range too (material_range_error): a ratio
-    // near 0 or 1e308 overflows them to inf.
-    if (!std::isfinite(c.gamma_n))
-      throw InputError(sc.path, m.tr_line, m.prefix + ".tr_over_ts", "gives gamma_n = inf (overflow)");
-    if (!std::isfinite(c.gamma_t))
-      throw InputError(sc.path, m.ratio_line, m.prefix + ".gammat_over_gamman", "gives gamma_t = inf (overflow)");
+    // The derived parameters must be in World's range too (material_range_error): a ratio
+    // near 0 or 1e308 overflows them to inf. The refusal names the key they came from.
+    if (const MaterialRangeError e = material_range_error(m.m)) {
+      const MaterialInput::Source s = e.key == "kt"        ? m.kt_from
+                                      : e.key == "gamma_n" ? m.gamma_n_from
+                                      : e.key == "gamma_t" ? m.gamma_t_from
+                                                           : MaterialInput::Source{e.key, m.line};
+      throw InputError(sc.path, s.line, m.prefix + "." + s.key,
+                       s.key == e.key ? e.reason : "gives " + e.key + " out of range: " + e.reason);
+    }
     sc.materials.push_back(m.m);
   }
 
