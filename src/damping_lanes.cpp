@@ -93,6 +93,12 @@ POLYDEM_LANES_TARGET __m512d impulse8(State8& a, State8& c, __m512d ex, __m512d 
   return _mm512_maskz_mov_pd(on, J);
 }
 
+// The vector of v(0..7), lane l = v(l), formed in registers.
+template <class F>
+POLYDEM_LANES_TARGET __m512d lanes8(F&& v) {
+  return _mm512_set_pd(v(7), v(6), v(5), v(4), v(3), v(2), v(1), v(0));
+}
+
 #undef POLYDEM_LANES_TARGET
 
 __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainState* gs, const std::uint32_t* p,
@@ -101,19 +107,22 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
                                                        const Vec2* point, const Vec2* normal, ContactHistory* history,
                                                        int count, double dt_s, double inv_dt_s, double& removed) {
   // Lanes past `count` repeat lane 0's grains (loaded, never stored) with zero rates.
-  std::uint32_t gi[8], gj[8];
-  alignas(64) double ptx[8], pty[8], nx[8], ny[8], gn[8], gt[8];
+  std::uint32_t gi[8], gj[8], pk[8];
   for (int l = 0; l < 8; ++l) {
     const int s = l < count ? l : 0;
     gi[l] = i[s];
     gj[l] = j[s];
-    ptx[l] = point[p[s]].x;
-    pty[l] = point[p[s]].y;
-    nx[l] = normal[p[s]].x;
-    ny[l] = normal[p[s]].y;
-    gn[l] = l < count ? gamma_n[l] : 0.0;
-    gt[l] = l < count ? gamma_t[l] : 0.0;
+    pk[l] = p[s];
   }
+  // The lanes' values are formed in registers: the caller has just stored the rates one
+  // by one, and a vector load of them would wait for the stores to reach the cache (no
+  // store forwards to a load wider than itself).
+  const __m512d px = lanes8([&](int l) { return point[pk[l]].x; });
+  const __m512d py = lanes8([&](int l) { return point[pk[l]].y; });
+  const __m512d nrx = lanes8([&](int l) { return normal[pk[l]].x; });
+  const __m512d nry = lanes8([&](int l) { return normal[pk[l]].y; });
+  const __m512d rn = lanes8([&](int l) { return l < count ? gamma_n[l] : 0.0; });
+  const __m512d rt = lanes8([&](int l) { return l < count ? gamma_t[l] : 0.0; });
   State8 a, c;
   load_states(gs, gi, a);
   load_states(gs, gj, c);
@@ -122,10 +131,8 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
   const __m512d inv_sum = _mm512_add_pd(a.im, c.im);
   // `if (inv_sum == 0.0) return;`: the contacts that go on.
   const __mmask8 act = valid & _mm512_cmp_pd_mask(inv_sum, z, _CMP_NEQ_UQ);
-  const __m512d px = _mm512_load_pd(ptx), py = _mm512_load_pd(pty);
   const __m512d lix = _mm512_sub_pd(px, a.px), liy = _mm512_sub_pd(py, a.py);
   const __m512d ljx = _mm512_sub_pd(px, c.px), ljy = _mm512_sub_pd(py, c.py);
-  const __m512d nrx = _mm512_load_pd(nx), nry = _mm512_load_pd(ny);
   const __m512d tx = simd::negate(nry), ty = nrx;  // perp(n)
   const __m512d ain = cross8(lix, liy, nrx, nry), ajn = cross8(ljx, ljy, nrx, nry);
   const __m512d ait = cross8(lix, liy, tx, ty), ajt = cross8(ljx, ljy, tx, ty);
@@ -133,7 +140,6 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
                                    _mm512_mul_pd(_mm512_mul_pd(ajn, ajn), c.ii));
   const __m512d wt = _mm512_add_pd(_mm512_add_pd(inv_sum, _mm512_mul_pd(_mm512_mul_pd(ait, ait), a.ii)),
                                    _mm512_mul_pd(_mm512_mul_pd(ajt, ajt), c.ii));
-  const __m512d rn = _mm512_load_pd(gn), rt = _mm512_load_pd(gt);
   const __m512d kn = _mm512_div_pd(rn, _mm512_add_pd(inv_sum, _mm512_mul_pd(_mm512_mul_pd(rn, dt), wn)));
   const __m512d kt = _mm512_div_pd(rt, _mm512_add_pd(inv_sum, _mm512_mul_pd(_mm512_mul_pd(rt, dt), wt)));
   const __mmask8 on_n = act & _mm512_cmp_pd_mask(rn, z, _CMP_GT_OQ);

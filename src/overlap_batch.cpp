@@ -73,22 +73,31 @@ struct Poly8 {
   __m512d lo_x, hi_x, lo_y, hi_y;
 };
 
-// Vertices of one polygon per lane, shifted to the lane's origin (ox, oy), edge vectors
-// e_i = v_{i+1} - v_i of the shifted values (cyclic at the lane's own vertex count) and
-// the bounding box: the values load() / get512 of overlap.cpp give.
-POLYDEM_BATCH_TARGET void load8(const double* const* src, const std::int64_t* count, __m512i cnt, __m512d ox,
-                                __m512d oy, Poly8& p) {
+// One polygon per lane, its coordinates as loaded, transposed: lo[2i] = x of vertex i,
+// lo[2i+1] = y (i < 4), hi the same for vertices 4..7. (Polygon a's lo[0], lo[1] are the
+// pairs' origin.)
+struct Raw8 {
   __m512d lo[8], hi[8];
+};
+POLYDEM_BATCH_TARGET void raw8(const double* const* src, const std::int64_t* count, Raw8& r) {
   for (int l = 0; l < kLanes; ++l) {
     const int k = static_cast<int>(count[l]);
     const __mmask8 mlo = static_cast<__mmask8>(k >= 4 ? 0xff : (1u << (2 * k)) - 1u);
     const __mmask8 mhi = static_cast<__mmask8>(k > 4 ? (1u << (2 * (k - 4))) - 1u : 0u);
-    lo[l] = _mm512_maskz_loadu_pd(mlo, src[l]);
+    r.lo[l] = _mm512_maskz_loadu_pd(mlo, src[l]);
     // (The pointer to doubles 8.. is formed only where the polygon has them.)
-    hi[l] = k > 4 ? _mm512_maskz_loadu_pd(mhi, src[l] + 8) : _mm512_setzero_pd();
+    r.hi[l] = k > 4 ? _mm512_maskz_loadu_pd(mhi, src[l] + 8) : _mm512_setzero_pd();
   }
-  simd::transpose8(lo);  // lo[2i] = x of vertex i, lo[2i+1] = y (i < 4)
-  simd::transpose8(hi);  // vertices 4..7
+  simd::transpose8(r.lo);
+  simd::transpose8(r.hi);
+}
+
+// Vertices of one polygon per lane, shifted to the lane's origin (ox, oy), edge vectors
+// e_i = v_{i+1} - v_i of the shifted values (cyclic at the lane's own vertex count) and
+// the bounding box: the values load() / get512 of overlap.cpp give.
+POLYDEM_BATCH_TARGET void load8(const Raw8& r, __m512i cnt, __m512d ox, __m512d oy, Poly8& p) {
+  const __m512d* lo = r.lo;
+  const __m512d* hi = r.hi;
   for (int i = 0; i < 4; ++i) {
     p.x[i] = _mm512_sub_pd(lo[2 * i], ox);
     p.y[i] = _mm512_sub_pd(lo[2 * i + 1], oy);
@@ -388,7 +397,7 @@ POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512bw,avx512vbmi2"
 // intersect_convex.
 __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* q, Overlap* const* out,
                                                                      bool* const* hit) {
-  alignas(64) std::int64_t na[kLanes], nb[kLanes];
+  std::int64_t na[kLanes], nb[kLanes];
   const double* pa[kLanes];
   const double* pb[kLanes];
   for (int l = 0; l < kLanes; ++l) {
@@ -397,23 +406,23 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
     pa[l] = &q[l].a[0].x;
     pb[l] = &q[l].b[0].x;
   }
-  const __m512i n = _mm512_load_si512(na), m = _mm512_load_si512(nb);
-
-  // Local origin o = a[0] of each pair (overlap.cpp: for round-off).
-  alignas(64) double o_x[kLanes], o_y[kLanes];
-  for (int l = 0; l < kLanes; ++l) {
-    o_x[l] = pa[l][0];
-    o_y[l] = pa[l][1];
-  }
-  const __m512d ox = _mm512_load_pd(o_x), oy = _mm512_load_pd(o_y);
+  // (Formed in registers: a vector load of the scalar stores just made would wait for
+  // them to reach the cache, as no store forwards to a load wider than itself.)
+  const __m512i n = _mm512_set_epi64(na[7], na[6], na[5], na[4], na[3], na[2], na[1], na[0]);
+  const __m512i m = _mm512_set_epi64(nb[7], nb[6], nb[5], nb[4], nb[3], nb[2], nb[1], nb[0]);
   int nmax = 0, mmax = 0;
   for (int l = 0; l < kLanes; ++l) {
     nmax = std::max(nmax, static_cast<int>(na[l]));
     mmax = std::max(mmax, static_cast<int>(nb[l]));
   }
+  Raw8 ra, rb;
+  raw8(pa, na, ra);
+  raw8(pb, nb, rb);
+  // Local origin o = a[0] of each pair (overlap.cpp: for round-off).
+  const __m512d ox = ra.lo[0], oy = ra.lo[1];
   Poly8 A, B;
-  load8(pa, na, n, ox, oy, A);
-  load8(pb, nb, m, ox, oy, B);
+  load8(ra, n, ox, oy, A);
+  load8(rb, m, ox, oy, B);
 
   // Bounding boxes apart: no overlap (decided before anything else, as in two_crossings).
   // A lane with a NaN coordinate goes to intersect_convex whole, before this test.
