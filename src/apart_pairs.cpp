@@ -32,7 +32,10 @@ namespace {
 // The shortest edge of a polygon, squared.
 double shortest_edge2(std::span<const Vec2> v) {
   double least = INFINITY;
-  for (std::size_t k = 0; k < v.size(); ++k) least = std::fmin(least, norm2(v[k + 1 == v.size() ? 0 : k + 1] - v[k]));
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const double d = norm2(v[k + 1 == v.size() ? 0 : k + 1] - v[k]);
+    least = d < least ? d : least;  // as std::fmin (a NaN ignored), without its library call
+  }
   return least;
 }
 

@@ -118,8 +118,14 @@ inline void load(std::span<const Vec2> v, Vec2 o, Soa& s, bool pad = true) {
   s.ex[n - 1] = s.x[0] - s.x[n - 1];
   s.ey[n - 1] = s.y[0] - s.y[n - 1];
 #endif
-  if (pad)  // only needed for the polygon whose edges are the SIMD lanes (see NP)
-    for (int i = n; i < std::max(n + 4, 8); ++i) s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0;
+  if (pad) {  // only needed for the polygon whose edges are the SIMD lanes (see NP)
+    // Lanes n .. max(n + 4, 8) - 1, in loops of a fixed count: GCC turns the loop over
+    // that range into four calls of memset, each dearer than its few stores.
+    const auto zero = [&s](int i) { s.x[i] = s.y[i] = s.ex[i] = s.ey[i] = 0.0; };
+    for (int k = 0; k < 4; ++k) zero(n + k);
+    for (int k = 0; k < 4; ++k)
+      if (n + 4 + k < 8) zero(n + 4 + k);
+  }
 }
 
 // d[i][k] = cross(E_k(q), p_i - q_k): >= 0 when vertex i of p is on the inner side of

@@ -395,16 +395,16 @@ POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512bw,avx512vbmi2"
 // Eight pairs (all with 3..8 vertices). Writes *out[l], *hit[l] of the lanes it settles
 // (straight into the caller's arrays) and returns the mask of the lanes left to
 // intersect_convex.
-__attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* q, Overlap* const* out,
+__attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* const* q, Overlap* const* out,
                                                                      bool* const* hit) {
   std::int64_t na[kLanes], nb[kLanes];
   const double* pa[kLanes];
   const double* pb[kLanes];
   for (int l = 0; l < kLanes; ++l) {
-    na[l] = static_cast<std::int64_t>(q[l].a.size());
-    nb[l] = static_cast<std::int64_t>(q[l].b.size());
-    pa[l] = &q[l].a[0].x;
-    pb[l] = &q[l].b[0].x;
+    na[l] = static_cast<std::int64_t>(q[l]->a.size());
+    nb[l] = static_cast<std::int64_t>(q[l]->b.size());
+    pa[l] = &q[l]->a[0].x;
+    pb[l] = &q[l]->b[0].x;
   }
   // (Formed in registers: a vector load of the scalar stores just made would wait for
   // them to reach the cache, as no store forwards to a load wider than itself.)
@@ -654,7 +654,10 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
   if (detail::overlap_batch_lanes()) {
     // Eight-lane passes over the pairs with 3..8 vertices each (the last one padded);
     // others go to intersect_convex.
-    OverlapQuery lanes[kLanes];
+    // The lanes' pairs by address: a copy would read each query back 16 bytes at a time
+    // just after the caller stored it 8 bytes at a time (a wait on the stores), and the
+    // array of copies was zeroed on every call.
+    const OverlapQuery* lanes[kLanes];
     Overlap* lane_out[kLanes];
     bool* lane_hit[kLanes];
     int filled = 0;
@@ -679,7 +682,7 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
         hit[k] = intersect_convex(q[k].a, q[k].b, out[k]);
         continue;
       }
-      lanes[filled] = q[k];
+      lanes[filled] = &q[k];
       lane_out[filled] = out + k;
       lane_hit[filled++] = hit + k;
       if (filled == kLanes) flush();

@@ -19,9 +19,18 @@ double gap_along_edges(std::span<const Vec2> p, std::span<const Vec2> q, Vec2 o,
   for (std::size_t i = 0; i < n; ++i) {
     const Vec2 e = p[i + 1 == n ? 0 : i + 1] - p[i];
     const Vec2 out{e.y, -e.x};  // outward normal (not unit)
+    // (Compare and select, not std::fmax / std::fmin, which GCC leaves as library calls:
+    // the same values, a NaN projection ignored by both. Where they could differ, in the
+    // sign of a zero, the gap is a zero either way and is skipped.)
     double hi = -INFINITY, lo = INFINITY;
-    for (const Vec2& u : p) hi = std::fmax(hi, dot(out, u - o));
-    for (const Vec2& v : q) lo = std::fmin(lo, dot(out, v - o));
+    for (const Vec2& u : p) {
+      const double d = dot(out, u - o);
+      hi = d > hi ? d : hi;
+    }
+    for (const Vec2& v : q) {
+      const double d = dot(out, v - o);
+      lo = d < lo ? d : lo;
+    }
     const double gap = lo - hi;
     if (!(gap > 0.0)) continue;
     const double len = norm(out);
