@@ -44,9 +44,10 @@ POLYDEM_LANES_TARGET void load_states(const ContactSchedule::GrainState* gs, con
   static_assert(sizeof(ContactSchedule::GrainState) == 64 && alignof(ContactSchedule::GrainState) == 64);
   __m512d r[8];
   // Each state as two 32-byte loads, not one of 64: the damping stage ran ~5 % faster
-  // so (docs/performance.md, "Stores forwarded to the lanes"). Presumably a state that a
-  // pass of the previous colour has just stored is still in the store queue, and this
-  // core forwards its halves to 32-byte loads but makes a 64-byte load wait.
+  // so (docs/performance.md, "Stores forwarded to the lanes, and other small waits").
+  // Presumably a state that a pass of the previous colour has just stored is still in
+  // the store queue, and this core forwards its halves to 32-byte loads but makes a
+  // 64-byte load wait.
   for (int l = 0; l < 8; ++l) {
     const double* d = reinterpret_cast<const double*>(gs + g[l]);
     r[l] = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(d)), _mm256_load_pd(d + 4), 1);
