@@ -122,8 +122,8 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
     gj[l] = j[s];
     pk[l] = p[s];
   }
-  // The lanes' values are formed in registers: the caller has just stored the rates one
-  // by one, and a vector load of them would wait for the stores to reach the cache (no
+  // The lanes' values are formed in registers, not copied into arrays and loaded back as
+  // vectors: such a load waits for the eight stores just made to reach the cache (no
   // store forwards to a load wider than itself).
   const __m512d px = lanes8([&](int l) { return point[pk[l]].x; });
   const __m512d py = lanes8([&](int l) { return point[pk[l]].y; });
