@@ -317,6 +317,8 @@ struct Crossing {
   __m512i k, i;
   __m512d px, py;
   G3v enter_b, enter_a, leave_b, leave_a;
+  __m512d bx, by, blx, bly, bex, bey;  // b_k, b_l, e_k (Poly8's values)
+  __m512d ax, ay, ajx, ajy, aex, aey;  // a_i, a_j, e_i
 };
 POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
                                         __m512i q) {
@@ -336,6 +338,8 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
   const __m512d d = _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, bx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, by)));
   const __m512d dn =
       _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, blx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, bly)));
+  c.bx = bx, c.by = by, c.blx = blx, c.bly = bly, c.bex = bex, c.bey = bey;
+  c.ax = ax, c.ay = ay, c.ajx = ajx, c.ajy = ajy, c.aex = aex, c.aey = aey;
   const __m512d t = _mm512_maskz_div_pd(live, d, _mm512_sub_pd(d, dn));
   c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, bex));
   c.py = _mm512_add_pd(by, _mm512_mul_pd(t, bey));
@@ -344,6 +348,39 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
   c.leave_b = piece8(bx, by, c.px, c.py);
   c.leave_a = piece8(c.px, c.py, ajx, ajy);
   return c;
+}
+
+// chain8 of a chain from `from` to `to` (chain_masks8) that weights at most one edge:
+// from == to (edge `from`, weight -1: neg), `to` two on from `from` (edge from + 1, +1:
+// pos) or next to it (none); chain1_fits8 gives those lanes. chain8's tree then adds +0 to
+// that one term (or to +0), and term + 0 is its sum bit for bit (-0 becomes +0 either
+// way), so chain1_8 gives chain8's bits from one term instead of eight, and from the two
+// crossings' own vertices instead of blend trees. In the step's packings nearly every
+// chain has at most two vertices, hence at most one such edge.
+POLYDEM_BATCH_TARGET __mmask8 chain1_fits8(__m512i cnt, __m512i from, __m512i to) {
+  const __m512i f1 = next_index(from, cnt);
+  return _mm512_cmpeq_epi64_mask(from, to) | _mm512_cmpeq_epi64_mask(to, f1) |
+         _mm512_cmpeq_epi64_mask(to, next_index(f1, cnt));
+}
+// chain8 of the chain from `from` to `to` where chain1_fits8 holds: in the lanes where
+// from == to, edge `from` (its vertex v, edge vector e) with weight -1; where to is two on,
+// edge from + 1, from vertex u to vertex w (e = w - u, as load8 forms it), with +1.
+POLYDEM_BATCH_TARGET G3v chain1_8(__m512i cnt, __m512i from, __m512i to, __m512d vx, __m512d vy, __m512d evx,
+                                  __m512d evy, __m512d ux, __m512d uy, __m512d wx, __m512d wy) {
+  const __m512d z = _mm512_setzero_pd();
+  const __mmask8 neg = _mm512_cmpeq_epi64_mask(from, to);
+  const __mmask8 pos =
+      static_cast<__mmask8>(~neg & _mm512_cmpeq_epi64_mask(to, next_index(next_index(from, cnt), cnt)));
+  const __m512d x = _mm512_mask_blend_pd(neg, ux, vx), y = _mm512_mask_blend_pd(neg, uy, vy);
+  const __m512d ex = _mm512_mask_blend_pd(neg, _mm512_sub_pd(wx, ux), evx);
+  const __m512d ey = _mm512_mask_blend_pd(neg, _mm512_sub_pd(wy, uy), evy);
+  // term8's operations.
+  const __m512d c = _mm512_sub_pd(_mm512_mul_pd(x, ey), _mm512_mul_pd(y, ex));
+  const __m512d mx = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(x, x), ex), c);
+  const __m512d my = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(y, y), ey), c);
+  return {_mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, c), neg, z, c), z),
+          _mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, mx), neg, z, mx), z),
+          _mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, my), neg, z, my), z)};
 }
 
 struct SideBits {
@@ -555,8 +592,17 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
         crossings = _mm512_mask_add_epi64(crossings, kl, crossings, one);
       }
     }
-    const G3v gb = chain8(B, mmax, w_b);
-    const G3v ga = chain8(A, nmax, w_a);
+    // The chain sums: of one term each where every lane's chains allow it, else whole.
+    G3v gb, ga;
+    if (more == 0 && (chain1_fits8(m, c1.k, c2.k) & chain1_fits8(n, c2.i, c1.i) & live) == live) {
+      // b's chain from k1 to k2: edge k1 is c1's; edge k1 + 1 runs from c1's b_l to c2's b_k.
+      // a's chain from i2 to i1: edge i2 is c2's; edge i2 + 1 runs from c2's a_j to c1's a_i.
+      gb = chain1_8(m, c1.k, c2.k, c1.bx, c1.by, c1.bex, c1.bey, c1.blx, c1.bly, c2.bx, c2.by);
+      ga = chain1_8(n, c2.i, c1.i, c2.ax, c2.ay, c2.aex, c2.aey, c2.ajx, c2.ajy, c1.ax, c1.ay);
+    } else {
+      gb = chain8(B, mmax, w_b);
+      ga = chain8(A, nmax, w_a);
+    }
     const __m512d a2 = sum6(g1.a, gb.a, g2.a, g3.a, ga.a, g4.a);
     const __m512d cx = sum6(g1.x, gb.x, g2.x, g3.x, ga.x, g4.x);
     const __m512d cy = sum6(g1.y, gb.y, g2.y, g3.y, ga.y, g4.y);
