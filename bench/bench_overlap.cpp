@@ -334,22 +334,29 @@ void BM_OverlapWalk(benchmark::State& st) {
 BENCHMARK(BM_OverlapWalk<guessed_hexagons>);
 BENCHMARK(BM_OverlapWalk<guessed_step_pairs>);
 
-template <const GuessedPairs& (*set)()>
+// The eight-lane kernel on the same pairs; hinted: with each pair's hint from a first
+// call, so that the passes start from the pairs' crossings (docs/geometry.md, "The last
+// step's crossings"), as in the step.
+template <const GuessedPairs& (*set)(), bool hinted>
 void BM_OverlapPolydemBatchOnWalkPairs(benchmark::State& st) {
   const GuessedPairs& g = set();
   const std::size_t n = g.q.size();
   std::vector<polydem::Overlap> out(n);
   std::unique_ptr<bool[]> hit(new bool[n]);
+  std::vector<std::uint16_t> hint(n), next(n);
+  if (hinted) polydem::intersect_convex_batch(g.q, out.data(), hit.get(), nullptr, nullptr, hint.data());
   for (auto _ : st) {
-    polydem::intersect_convex_batch(g.q, out.data(), hit.get());
+    polydem::intersect_convex_batch(g.q, out.data(), hit.get(), nullptr, hinted ? hint.data() : nullptr, next.data());
     double acc = 0.0;
     for (std::size_t i = 0; i < n; ++i) acc += out[i].depth + out[i].centroid.x;
     benchmark::DoNotOptimize(acc);
   }
   set_counters(st, n);
 }
-BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons>);
-BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons, false>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, false>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons, true>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, true>);
 
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {

@@ -1,5 +1,6 @@
 // Checkpoint file format and World (de)serialisation (checkpoint.hpp, docs/checkpoint.md).
 #include "polydem/checkpoint.hpp"
+#include "polydem/overlap.hpp"
 #include "polydem/polygon.hpp"
 
 #include <cmath>
@@ -354,6 +355,12 @@ Checkpoint make_checkpoint(const World& w) {
   m.put(w.time);
   m.put<std::uint64_t>(state_hash(w));
   c.sections["meta"] = std::move(m.bytes);
+  // The overlap kernel's hints (PairList::hint): a section of their own, so that the
+  // "world" section keeps its layout and a checkpoint written before them still reads
+  // (its pairs start without hints).
+  BinWriter h;
+  h.put_vector(w.pairs.hint);
+  c.sections["pair_hints"] = std::move(h.bytes);
   return c;
 }
 
@@ -370,6 +377,20 @@ World restore_world(const Checkpoint& c, const std::string& file) {
   m.expect_end();
   if (step != w.step_count || hash != state_hash(w))
     throw InputError(file, 0, "meta", "the restored world does not match the recorded state hash " + hash_hex(hash));
+  if (const auto hs = c.sections.find("pair_hints"); hs != c.sections.end()) {
+    BinReader h(hs->second, file, "pair_hints");
+    auto hints = h.get_vector<std::uint16_t>("hint");
+    h.expect_end();
+    if (hints.size() != w.pairs.size())
+      throw InputError(file, 0, "pair_hints.hint",
+                       std::to_string(hints.size()) + " hints for " + std::to_string(w.pairs.size()) + " pairs");
+    for (std::size_t k = 0; k < hints.size(); ++k)
+      if (hints[k] != 0 && (hints[k] & ~std::uint16_t{0x0fff}) != kOverlapHintValid)
+        throw InputError(file, 0, "pair_hints.hint",
+                         "pair " + std::to_string(k) + ": " + std::to_string(hints[k]) +
+                             " is neither 0 nor a hint (0x8000 | two 6-bit crossings)");
+    w.pairs.hint = std::move(hints);
+  }
   return w;
 }
 

@@ -1083,7 +1083,91 @@ int many_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, con
 }
 
 // Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
-int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+// The side matrices' entries, formed as every SIMD level and the lanes form them: b's
+// vertex (px, py) with respect to a's edge line i, and a's vertex with respect to b's k.
+inline double side_of_b(const Soa& pa, int i, double px, double py) {
+  return pa.ey[i] * (pa.x[i] - px) - pa.ex[i] * (pa.y[i] - py);
+}
+inline double side_of_a(const Soa& pb, int k, double px, double py) {
+  return pb.ex[k] * (py - pb.y[k]) - pb.ey[k] * (px - pb.x[k]);
+}
+
+// The two-crossing overlap from the crossings of bits qe (entering: b's edge k1 through
+// a's edge i1) and ql (leaving), whose side values on b's edges are d1, d1n (b_k1, b_l1
+// w.r.t. a's edge line i1) and d2, d2n. Returns as assemble; sets `next` to the crossings'
+// hint where it finds the overlap.
+int two_crossings_from(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb,
+                       int qe, int ql, double d1, double d1n, double d2, double d2n, std::uint16_t& next,
+                       Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
+  // Crossing points on b's edges (same formula as the general path).
+  const int l1 = (k1 + 1 == m) ? 0 : k1 + 1;
+  const double t1 = d1 / (d1 - d1n);
+  const double t2 = d2 / (d2 - d2n);
+  const double p1x = pb.x[k1] + t1 * pb.ex[k1], p1y = pb.y[k1] + t1 * pb.ey[k1];
+  const double p2x = pb.x[k2] + t2 * pb.ex[k2], p2y = pb.y[k2] + t2 * pb.ey[k2];
+
+  // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1.
+  // (No store into the vertex arrays here: chain_sum reloads them whole, and a scalar
+  // store inside a vector just stored would defeat store-to-load forwarding.)
+  const int j2 = (i2 + 1 == n) ? 0 : i2 + 1;
+  const G3 g1 = piece(p1x, p1y, pb.x[l1], pb.y[l1]);
+  const G3 gb = chain_sum(pb, m, k1, k2);
+  const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
+  const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
+  const G3 ga = chain_sum(pa, n, i2, i1);
+  const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
+  const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
+  const int r = assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, p2 - p1, 2, o + p1, o + p2, out);
+  if (r == 1) next = static_cast<std::uint16_t>(kOverlapHintValid | qe | ql << 6);
+  return r;
+}
+
+// The walk from the last step's crossings: certify8 of overlap_batch.cpp, the same rule
+// on the same entries (docs/geometry.md, "The last step's crossings"). Returns the
+// overlap as two_crossings_from does where `hint` certifies, else -2.
+int walk(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb,
+         std::uint16_t hint, std::uint16_t& next, Overlap& out) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  constexpr double kTame = overlap_rules::kTameCoordinate;
+  for (int i = 0; i < n; ++i)
+    if (std::isnan(pa.x[i]) || std::isnan(pa.y[i])) return -2;
+  for (int k = 0; k < m; ++k)
+    if (std::isnan(pb.x[k]) || std::isnan(pb.y[k])) return -2;
+  if (!(pa.lo_x > -kTame && pa.hi_x < kTame && pa.lo_y > -kTame && pa.hi_y < kTame && pb.lo_x > -kTame &&
+        pb.hi_x < kTame && pb.lo_y > -kTame && pb.hi_y < kTame))
+    return -2;
+  const int qe = hint & 63, ql = (hint >> 6) & 63;
+  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
+  if (k1 >= m || k2 >= m || i1 >= n || i2 >= n) return -2;
+  const auto nxt = [](int v, int cnt) { return v + 1 == cnt ? 0 : v + 1; };
+  const int l1 = nxt(k1, m), l2 = nxt(k2, m), j1 = nxt(i1, n), j2 = nxt(i2, n);
+  const double d1 = side_of_b(pa, i1, pb.x[k1], pb.y[k1]), d1n = side_of_b(pa, i1, pb.x[l1], pb.y[l1]);
+  const double d2 = side_of_b(pa, i2, pb.x[k2], pb.y[k2]), d2n = side_of_b(pa, i2, pb.x[l2], pb.y[l2]);
+  const double e1 = side_of_a(pb, k1, pa.x[i1], pa.y[i1]), e1n = side_of_a(pb, k1, pa.x[j1], pa.y[j1]);
+  const double e2 = side_of_a(pb, k2, pa.x[i2], pa.y[i2]), e2n = side_of_a(pb, k2, pa.x[j2], pa.y[j2]);
+  if (!(d1 < 0.0 && d1n > 0.0 && e1 > 0.0 && e1n < 0.0 && d2 > 0.0 && d2n < 0.0 && e2 < 0.0 && e2n > 0.0)) return -2;
+  // Chains of at most two vertices: b's k1 + 1 .. k2, a's i2 + 1 .. i1.
+  const int lb = (k2 - k1 + m) % m, la = (i1 - i2 + n) % n;
+  if (lb > 2 || la > 2) return -2;
+  const auto b_inside = [&](int k) {
+    for (int i = 0; i < n; ++i)
+      if (!(side_of_b(pa, i, pb.x[k], pb.y[k]) > 0.0)) return false;
+    return true;
+  };
+  const auto a_inside = [&](int i) {
+    for (int k = 0; k < m; ++k)
+      if (!(side_of_a(pb, k, pa.x[i], pa.y[i]) > 0.0)) return false;
+    return true;
+  };
+  if (lb > 0 && !(b_inside(l1) && b_inside(k2))) return -2;
+  if (la > 0 && !(a_inside(j2) && a_inside(i1))) return -2;
+  return two_crossings_from(a, b, o, pa, pb, qe, ql, d1, d1n, d2, d2n, next, out);
+}
+
+int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out, std::uint16_t hint,
+                  std::uint16_t& next) {
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n > kPairMax || m > kPairMax) return -1;
   const Vec2 o = a[0];  // local origin for round-off
@@ -1105,6 +1189,11 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
     load(b, o, pb, false);
     if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return 0;
     pair_matrix_base(pa, n, pb, m, pm);
+  }
+  // A certified hint decides before the matrices' zeros and crossing search do.
+  if (hint & kOverlapHintValid) {
+    const int r = walk(a, b, o, pa, pb, hint, next, out);
+    if (r != -2) return r;
   }
   if (pm.zero != 0) return -1;  // a vertex exactly on an edge line: rules of the general path
   const std::uint32_t valid = (1u << n) - 1u;
@@ -1137,37 +1226,27 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
   const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
   const unsigned ok = (e0 ^ e1) & ~(pm.na[k1] >> i1) & (pm.na[k2] >> i2) & 1u;
   if (!ok) return general();
-
-  // Crossing points on b's edges (same formula as the general path).
-  const int l1 = (k1 + 1 == m) ? 0 : k1 + 1, l2 = (k2 + 1 == m) ? 0 : k2 + 1;
-  const double t1 = pm.db[k1][i1] / (pm.db[k1][i1] - pm.db[l1][i1]);
-  const double t2 = pm.db[k2][i2] / (pm.db[k2][i2] - pm.db[l2][i2]);
-  const double p1x = pb.x[k1] + t1 * pb.ex[k1], p1y = pb.y[k1] + t1 * pb.ey[k1];
-  const double p2x = pb.x[k2] + t2 * pb.ex[k2], p2y = pb.y[k2] + t2 * pb.ey[k2];
-
-  // Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1.
-  // (No store into the vertex arrays here: chain_sum reloads them whole, and a scalar
-  // store inside a vector just stored would defeat store-to-load forwarding.)
-  const int j2 = (i2 + 1 == n) ? 0 : i2 + 1;
-  const G3 g1 = piece(p1x, p1y, pb.x[l1], pb.y[l1]);
-  const G3 gb = chain_sum(pb, m, k1, k2);
-  const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
-  const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
-  const G3 ga = chain_sum(pa, n, i2, i1);
-  const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
-  const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
-  return assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, p2 - p1, 2, o + p1, o + p2, out);
+  return two_crossings_from(a, b, o, pa, pb, qe, ql, pm.db[k1][i1], pm.db[(k1 + 1 == m) ? 0 : k1 + 1][i1],
+                            pm.db[k2][i2], pm.db[(k2 + 1 == m) ? 0 : k2 + 1][i2], next, out);
 }
 
 }  // namespace
 
-bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out, std::uint16_t hint,
+                      std::uint16_t& next) {
   out = Overlap{};
+  next = 0;
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n < 3 || m < 3 || n > N || m > N) return false;
-  const int r = two_crossings(a, b, out);
+  const int r = two_crossings(a, b, out, hint, next);
   if (r >= 0) return r == 1;
+  next = 0;
   return intersect_chains(a, b, out);
+}
+
+bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+  std::uint16_t next = 0;
+  return intersect_convex(a, b, out, 0, next);
 }
 
 namespace detail {

@@ -41,6 +41,7 @@ namespace polydem {
 namespace {
 
 constexpr int kLanes = 8;  // pairs per pass
+constexpr std::int64_t kHintValid = kOverlapHintValid;  // a hint's flag: it names two crossings (certify8)
 constexpr int kVerts = overlap_rules::kTwoCrossingMaxVertices;  // as two_crossings in overlap.cpp
 static_assert(kVerts == 8, "a polygon's vertices are the eight lanes of one register");
 static_assert(fits_overlap_lanes(kVerts, kVerts) && !fits_overlap_lanes(kVerts + 1, 3), "the lanes' vertex counts");
@@ -319,6 +320,10 @@ struct Crossing {
   G3v enter_b, enter_a, leave_b, leave_a;
   __m512d bx, by, blx, bly, bex, bey;  // b_k, b_l, e_k (Poly8's values)
   __m512d ax, ay, ajx, ajy, aex, aey;  // a_i, a_j, e_i
+  // The side matrices' entries of the crossing (side_matrix8's bits): b_k and b_l with
+  // respect to a's edge line i (db, dbn), a_i and a_j with respect to b's edge line k
+  // (da, dan). Only certify8 reads them; elsewhere the compiler drops them.
+  __m512d db, dbn, da, dan;
 };
 POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
                                         __m512i q) {
@@ -340,6 +345,10 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
       _mm512_sub_pd(_mm512_mul_pd(aey, _mm512_sub_pd(ax, blx)), _mm512_mul_pd(aex, _mm512_sub_pd(ay, bly)));
   c.bx = bx, c.by = by, c.blx = blx, c.bly = bly, c.bex = bex, c.bey = bey;
   c.ax = ax, c.ay = ay, c.ajx = ajx, c.ajy = ajy, c.aex = aex, c.aey = aey;
+  c.db = d;
+  c.dbn = dn;
+  c.da = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ay, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ax, bx)));
+  c.dan = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ajy, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ajx, bx)));
   const __m512d t = _mm512_maskz_div_pd(live, d, _mm512_sub_pd(d, dn));
   c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, bex));
   c.py = _mm512_add_pd(by, _mm512_mul_pd(t, bey));
@@ -381,6 +390,66 @@ POLYDEM_BATCH_TARGET G3v chain1_8(__m512i cnt, __m512i from, __m512i to, __m512d
   return {_mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, c), neg, z, c), z),
           _mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, mx), neg, z, mx), z),
           _mm512_add_pd(_mm512_mask_sub_pd(_mm512_maskz_mov_pd(pos, my), neg, z, my), z)};
+}
+// (to - from) mod cnt.
+POLYDEM_BATCH_TARGET __m512i cyclic8(__m512i to, __m512i from, __m512i cnt) {
+  const __m512i d = _mm512_sub_epi64(to, from);
+  return _mm512_mask_add_epi64(d, _mm512_cmplt_epi64_mask(d, _mm512_setzero_si512()), d, cnt);
+}
+
+// The lanes of `on` where vertex (px, py) lies strictly inside every edge line of Q (all
+// eight: a lane with fewer vertices repeats vertex 0 and edge 0 past its count, load8, so
+// its entries there repeat edge 0's and need no mask), with side_matrix8's entries: vb if
+// the vertex is b's, va if it is a's. (No NaN: the lanes are tame.)
+template <bool kPIsB>
+POLYDEM_BATCH_TARGET __mmask8 inside8(const Poly8& Q, __m512d px, __m512d py, __mmask8 on) {
+  __m512d least[2];
+  for (int e = 0; e < kVerts; ++e) {
+    const __m512d dx = kPIsB ? _mm512_sub_pd(Q.x[e], px) : _mm512_sub_pd(px, Q.x[e]);
+    const __m512d dy = kPIsB ? _mm512_sub_pd(Q.y[e], py) : _mm512_sub_pd(py, Q.y[e]);
+    const __m512d side = kPIsB ? _mm512_sub_pd(_mm512_mul_pd(Q.ey[e], dx), _mm512_mul_pd(Q.ex[e], dy))
+                               : _mm512_sub_pd(_mm512_mul_pd(Q.ex[e], dy), _mm512_mul_pd(Q.ey[e], dx));
+    least[e & 1] = e < 2 ? side : _mm512_min_pd(least[e & 1], side);
+  }
+  return _mm512_mask_cmp_pd_mask(on, _mm512_min_pd(least[0], least[1]), _mm512_setzero_pd(), _CMP_GT_OQ);
+}
+
+// The walk from the last step's crossings (docs/geometry.md, "The last step's crossings").
+// In the lanes of `try_`, hint h = kHintValid | qe | ql << 6 names the entering crossing
+// qe = 8 k1 + i1 (b's edge k1 through a's edge i1) and the leaving one ql = 8 k2 + i2 of
+// the pair's previous step. Returns the lanes where they certify: both crossings with
+// strict signs (the entries two_crossings' check reads), chains of at most two vertices,
+// b's vertices k1 + 1 .. k2 strictly inside every edge line of a and a's vertices
+// i2 + 1 .. i1 strictly inside every edge line of b. Then the overlap's boundary is P1,
+// b[k1+1..k2], P2, a[i2+1..i1]: each of its arcs lies in both polygons, so the closed
+// curve lies on the boundary of the convex intersection, and a closed curve on a closed
+// convex curve is all of it. c1, c2 are the two crossings (crossing8, lanes of try_).
+POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 try_,
+                                       __m512i qe, __m512i ql, Crossing& c1, Crossing& c2) {
+  const __m512d z = _mm512_setzero_pd();
+  // The chains: b's of (k2 - k1) mod m vertices from k1 + 1, a's of (i1 - i2) mod n from
+  // i2 + 1; at most two each (decided first: deep overlaps need no crossing formed).
+  const __m512i seven = _mm512_set1_epi64(7), two = _mm512_set1_epi64(2), zero = _mm512_setzero_si512();
+  const __m512i lb = cyclic8(_mm512_srli_epi64(ql, 3), _mm512_srli_epi64(qe, 3), m);
+  const __m512i la = cyclic8(_mm512_and_si512(qe, seven), _mm512_and_si512(ql, seven), n);
+  try_ &= _mm512_cmple_epi64_mask(lb, two) & _mm512_cmple_epi64_mask(la, two);
+  if (try_ == 0) return 0;
+  c1 = crossing8(A, B, n, m, try_, qe);
+  c2 = crossing8(A, B, n, m, try_, ql);
+  // Entering: b_k1 outside a's edge line i1, b_l1 inside it; a_i1 inside b's edge line
+  // k1, a_j1 outside it. Leaving: the other way round.
+  __mmask8 ok = try_ & _mm512_cmp_pd_mask(c1.db, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c1.dbn, z, _CMP_GT_OQ) &
+                _mm512_cmp_pd_mask(c1.da, z, _CMP_GT_OQ) & _mm512_cmp_pd_mask(c1.dan, z, _CMP_LT_OQ) &
+                _mm512_cmp_pd_mask(c2.db, z, _CMP_GT_OQ) & _mm512_cmp_pd_mask(c2.dbn, z, _CMP_LT_OQ) &
+                _mm512_cmp_pd_mask(c2.da, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c2.dan, z, _CMP_GT_OQ);
+  if (ok == 0) return 0;
+  // The chains' vertices: b_l of c1 and b_k of c2, a_j of c2 and a_i of c1 (one vertex
+  // twice where a chain has one).
+  const __mmask8 hb = _mm512_cmpgt_epi64_mask(lb, zero), ha = _mm512_cmpgt_epi64_mask(la, zero);
+  const __mmask8 bad = static_cast<__mmask8>(
+      (hb & ~(inside8<true>(A, c1.blx, c1.bly, ok) & inside8<true>(A, c2.bx, c2.by, ok))) |
+      (ha & ~(inside8<false>(B, c2.ajx, c2.ajy, ok) & inside8<false>(B, c1.ax, c1.ay, ok))));
+  return static_cast<__mmask8>(ok & ~bad);
 }
 
 struct SideBits {
@@ -429,11 +498,17 @@ POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512bw,avx512vbmi2"
 #undef POLYDEM_SHIFT_IN_F
 #undef POLYDEM_SHIFT_IN_VBMI2
 
+__attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsigned finish8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, int nmax, int mmax, __m512d ox, __m512d oy,
+                 Overlap* const* out, bool* const* hit, std::uint16_t* const* hint_out, __mmask8 live,
+                 __mmask8 general, __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1, const Crossing* pre2,
+                 const Many& mc);
+
 // Eight pairs (all with 3..8 vertices). Writes *out[l], *hit[l] of the lanes it settles
 // (straight into the caller's arrays) and returns the mask of the lanes left to
 // intersect_convex.
 __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* const* q, Overlap* const* out,
-                                                                     bool* const* hit) {
+                                                                     bool* const* hit, const std::uint16_t* hint_in,
+                                                                     std::uint16_t* const* hint_out) {
   std::int64_t na[kLanes], nb[kLanes];
   const double* pa[kLanes];
   const double* pb[kLanes];
@@ -461,12 +536,39 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   load8(ra, n, ox, oy, A);
   load8(rb, m, ox, oy, B);
 
+  const __mmask8 odd = A.nan | B.nan;
+  const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate), nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
+  const __mmask8 tame = _mm512_cmp_pd_mask(A.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_x, big, _CMP_LT_OQ) &
+                        _mm512_cmp_pd_mask(A.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_y, big, _CMP_LT_OQ) &
+                        _mm512_cmp_pd_mask(B.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_x, big, _CMP_LT_OQ) &
+                        _mm512_cmp_pd_mask(B.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_y, big, _CMP_LT_OQ);
+  const __m512i one = _mm512_set1_epi64(1);
+
+  // The lanes whose last step's crossings certify (certify8) take them, whatever the side
+  // matrices would hold elsewhere; when every lane does, the pass forms no matrices.
+  const __m512i hint = _mm512_set_epi64(hint_in[7], hint_in[6], hint_in[5], hint_in[4], hint_in[3], hint_in[2],
+                                        hint_in[1], hint_in[0]);
+  const __m512i hqe = _mm512_and_si512(hint, _mm512_set1_epi64(63));
+  const __m512i hql = _mm512_and_si512(_mm512_srli_epi64(hint, 6), _mm512_set1_epi64(63));
+  // Boxes apart come first, as in two_crossings.
+  const __mmask8 boxes_apart =
+      _mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
+      _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ);
+  const __mmask8 hinted =
+      static_cast<__mmask8>(_mm512_test_epi64_mask(hint, _mm512_set1_epi64(kHintValid)) & ~odd & tame &
+                            ~boxes_apart) &
+      _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hqe, 3), m) & _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hql, 3), m) &
+      _mm512_cmplt_epi64_mask(_mm512_and_si512(hqe, _mm512_set1_epi64(7)), n) &
+      _mm512_cmplt_epi64_mask(_mm512_and_si512(hql, _mm512_set1_epi64(7)), n);
+  Crossing w1, w2;  // (not zeroed: an 2.3 KB clear per pass, which took 9 % of the kernel)
+  const __mmask8 cert = hinted ? certify8(A, B, n, m, hinted, hqe, hql, w1, w2) : __mmask8(0);
+  Many mc;  // (read only in the lanes of `many`, which a walk has none of)
+  if (cert == 0xff)
+    return finish8(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, cert, 0, 0, hqe, hql, &w1, &w2, mc);
+
   // Bounding boxes apart: no overlap (decided before anything else, as in two_crossings).
   // A lane with a NaN coordinate goes to intersect_convex whole, before this test.
-  const __mmask8 odd = A.nan | B.nan;
-  const __mmask8 apart = static_cast<__mmask8>(
-      ~odd & (_mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
-              _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ)));
+  const __mmask8 apart = static_cast<__mmask8>(~odd & ~cert & boxes_apart);
 
   // Side matrices (side_matrix8) and their violation bits, cleared where no entry exists.
   SideBits sb;
@@ -474,7 +576,6 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   __m512i NB = sb.nb, NA = sb.na;
   const __m512d tiny = sb.tiny;
   // Bits of the entries that exist (k < m, i < n).
-  const __m512i one = _mm512_set1_epi64(1);
   const __m512i valid = _mm512_sub_epi64(_mm512_sllv_epi64(one, n), one);
   // (valid in every byte, rows k < m: the bytes of a lane are the rows of the matrices.)
   __m512i valid_b = _mm512_or_si512(valid, _mm512_slli_epi64(valid, 8));
@@ -484,13 +585,9 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   const __m512i exists = _mm512_and_si512(valid_b, rows);
   NB = _mm512_and_si512(NB, exists);
   NA = _mm512_and_si512(NA, exists);
-  const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate), nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
-  const __mmask8 tame = _mm512_cmp_pd_mask(A.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_x, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(A.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_y, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(B.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_x, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(B.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_y, big, _CMP_LT_OQ);
   const __m512d z = _mm512_setzero_pd();
-  const __mmask8 zero = _mm512_cmp_pd_mask(tiny, z, _CMP_EQ_OQ) | static_cast<__mmask8>(~tame) | odd;
+  const __mmask8 zero =
+      static_cast<__mmask8>((_mm512_cmp_pd_mask(tiny, z, _CMP_EQ_OQ) | static_cast<__mmask8>(~tame) | odd) & ~cert);
 
   // Crossing matrix xm (bit 8k + i: b's edge k crosses a's edge i), as in two_crossings,
   // all rows k at once as the bytes of a lane: row k of NB against row k + 1 (row 0 for
@@ -512,7 +609,8 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   const __m512i rest2 = _mm512_and_si512(rest, _mm512_sub_epi64(rest, one));
   const __mmask8 no_crossing = _mm512_cmpeq_epi64_mask(xm, _mm512_setzero_si512());
   const __mmask8 below_two = no_crossing | _mm512_cmpeq_epi64_mask(rest, _mm512_setzero_si512());
-  const __mmask8 many = _mm512_cmpneq_epi64_mask(rest2, _mm512_setzero_si512());  // three or more
+  const __mmask8 many =
+      static_cast<__mmask8>(~cert & _mm512_cmpneq_epi64_mask(rest2, _mm512_setzero_si512()));  // three or more
   const __m512i q0 = lowest_bit(xm), q1 = lowest_bit(rest);
   const __m512i e0 = _mm512_and_si512(_mm512_srlv_epi64(NB, q0), one);
   const __m512i e1 = _mm512_and_si512(_mm512_srlv_epi64(NB, q1), one);
@@ -524,12 +622,15 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // Two crossings: one enters, one leaves, a's signs agree (two_crossings' check).
   const __mmask8 not_ok =
       static_cast<__mmask8>(~many & _mm512_cmpeq_epi64_mask(_mm512_and_si512(okv, one), _mm512_setzero_si512()));
+  // The certified lanes take their own crossings.
+  qe = _mm512_mask_blend_epi64(cert, qe, hqe);
+  ql = _mm512_mask_blend_epi64(cert, ql, hql);
   // More: many_crossings' checks; its first E and L crossings take the places of P1, P2.
   // Bit i: a's vertex i is outside some edge line of b (`separate` below and the many-
   // crossings states).
   __m512i unused_dup = _mm512_setzero_si512();
   const __m512i col_na = column_bits8(NA, unused_dup);
-  Many mc{};
+  mc = Many{};
   mc.bad = many;
   const bool any_many = (many & ~apart & ~zero) != 0;
   if (any_many) {
@@ -547,16 +648,34 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   // apart. Lanes where b might be inside a, or a inside b (or, at a round-off tie, some
   // vertices of a inside b and some not: chains_core asks the robust path), stay general.
   const __mmask8 a_outside = _mm512_cmpeq_epi64_mask(col_na, valid);
-  const __mmask8 separate = static_cast<__mmask8>(~apart & ~zero & no_crossing & all_beyond & a_outside);
-  __mmask8 general = static_cast<__mmask8>(~apart & ~separate & (zero | below_two | not_ok | mc.bad));
-  __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
+  const __mmask8 separate = static_cast<__mmask8>(~cert & ~apart & ~zero & no_crossing & all_beyond & a_outside);
+  const __mmask8 general =
+      static_cast<__mmask8>(~cert & ~apart & ~separate & (zero | below_two | not_ok | mc.bad));
+  const __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
+  return finish8(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, live, general, many, qe, ql, nullptr, nullptr,
+                 mc);
+}
 
+// The overlaps of the `live` lanes, whose crossings qe (entering) and ql (leaving) are
+// known, from two_crossings' formulas (more than two crossings: many_crossings', in the
+// lanes of `many` with mc's topology); their results and hints stored. c1, c2: the two
+// crossings when formed already (the walk), else null. Lanes neither live nor in
+// `general` have no overlap. Returns `general` with the live lanes that need the general
+// rules after all (a short chord, an implausible area).
+__attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsigned finish8(
+    const Poly8& A, const Poly8& B, __m512i n, __m512i m, int nmax, int mmax, __m512d ox, __m512d oy,
+    Overlap* const* out, bool* const* hit, std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
+    __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1, const Crossing* pre2, const Many& mc) {
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512d z = _mm512_setzero_pd();
   unsigned left = general;
+  __m512i hints = _mm512_setzero_si512();
   if (live != 0) {
     // Crossing points P1 on b's edge k1 (entering, through a's edge i1) and P2 on k2
     // (leaving, through i2). Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1
     // (Green's theorem); the pieces not used are dropped by the compiler.
-    const Crossing c1 = crossing8(A, B, n, m, live, qe), c2 = crossing8(A, B, n, m, live, ql);
+    const Crossing c1 = pre1 ? *pre1 : crossing8(A, B, n, m, live, qe);
+    const Crossing c2 = pre2 ? *pre2 : crossing8(A, B, n, m, live, ql);
     const __m512d p1x = c1.px, p1y = c1.py, p2x = c2.px, p2y = c2.py;
     G3v g1 = c1.enter_b, g2 = c2.leave_b, g3 = c2.leave_a, g4 = c1.enter_a;
     Weights w_b = chain_masks8(m, c1.k, c2.k), w_a = chain_masks8(n, c2.i, c1.i);
@@ -659,13 +778,23 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
       *hit[l] = true;
     }
     live = done;
+    // The next step's hint: the two crossings of a lane settled with exactly two.
+    hints = _mm512_maskz_or_epi64(static_cast<__mmask8>(done & ~more), _mm512_set1_epi64(kHintValid),
+                                  _mm512_or_si512(qe, _mm512_slli_epi64(ql, 6)));
   }
+  alignas(64) std::int64_t h[kLanes];
+  _mm512_store_si512(h, hints);
+  for (int l = 0; l < kLanes; ++l) *hint_out[l] = static_cast<std::uint16_t>(h[l]);
   // Apart, separate, touching: no overlap (Overlap{} as intersect_convex leaves it).
   for (int l = 0; l < kLanes; ++l)
     if (!(((live | left) >> l) & 1u)) {
       *out[l] = Overlap{};
       *hit[l] = false;
     }
+  // batch8 returns to SSE code right after this: the vector registers' upper halves are
+  // cleared here (with finish8 out of line, GCC left them dirty, and the SSE code after
+  // ran up to three times slower).
+  _mm256_zeroupper();
   return left;
 }
 
@@ -693,9 +822,10 @@ void set_overlap_batch_vbmi2(bool allowed) {
 }
 }  // namespace detail
 
-std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit,
-                                   OverlapLaneCounts* counts) {
+std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit, OverlapLaneCounts* counts,
+                                   const std::uint16_t* hint_in, std::uint16_t* hint_out) {
   std::size_t k = 0, settled = 0;
+  std::uint16_t unused_hint = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
   if (detail::overlap_batch_lanes()) {
     // Eight-lane passes over the pairs with 3..8 vertices each (the last one padded);
@@ -706,17 +836,19 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
     const OverlapQuery* lanes[kLanes];
     Overlap* lane_out[kLanes];
     bool* lane_hit[kLanes];
+    std::uint16_t lane_hint[kLanes];
+    std::uint16_t* lane_hint_out[kLanes];
     int filled = 0;
     const auto flush = [&] {
       if (counts) {
         ++counts->passes;
         counts->pairs += static_cast<std::uint64_t>(filled);
       }
-      const unsigned left = batch8(lanes, lane_out, lane_hit);
+      const unsigned left = batch8(lanes, lane_out, lane_hit, lane_hint, lane_hint_out);
       for (int l = 0; l < filled; ++l) {
         const std::size_t p = static_cast<std::size_t>(lane_out[l] - out);
         if ((left >> l) & 1u)
-          hit[p] = intersect_convex(q[p].a, q[p].b, out[p]);
+          hit[p] = intersect_convex(q[p].a, q[p].b, out[p], lane_hint[l], *lane_hint_out[l]);
         else
           ++settled;
       }
@@ -725,12 +857,15 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
     for (; k < q.size(); ++k) {
       const std::size_t n = q[k].a.size(), m = q[k].b.size();
       if (!fits_overlap_lanes(n, m)) {
-        hit[k] = intersect_convex(q[k].a, q[k].b, out[k]);
+        hit[k] = intersect_convex(q[k].a, q[k].b, out[k], hint_in ? hint_in[k] : std::uint16_t{0},
+                                  hint_out ? hint_out[k] : unused_hint);
         continue;
       }
       lanes[filled] = &q[k];
       lane_out[filled] = out + k;
-      lane_hit[filled++] = hit + k;
+      lane_hit[filled] = hit + k;
+      lane_hint[filled] = hint_in ? hint_in[k] : std::uint16_t{0};
+      lane_hint_out[filled++] = hint_out ? hint_out + k : &unused_hint;
       if (filled == kLanes) flush();
     }
     if (filled > 0) {
@@ -741,13 +876,17 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
         lanes[l] = lanes[0];
         lane_out[l] = lane_out[0];
         lane_hit[l] = lane_hit[0];
+        lane_hint[l] = lane_hint[0];
+        lane_hint_out[l] = lane_hint_out[0];
       }
       flush();
     }
     return settled;
   }
 #endif
-  for (; k < q.size(); ++k) hit[k] = intersect_convex(q[k].a, q[k].b, out[k]);
+  for (; k < q.size(); ++k)
+    hit[k] = intersect_convex(q[k].a, q[k].b, out[k], hint_in ? hint_in[k] : std::uint16_t{0},
+                              hint_out ? hint_out[k] : unused_hint);
   return settled;
 }
 

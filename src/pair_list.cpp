@@ -52,23 +52,28 @@ void PairList::replace(std::vector<std::uint64_t> new_keys) {
   const std::size_t n_max = std::max(n, n_old);
   resize_with_headroom(history, n_max);
   resize_with_headroom(active, n_max);
+  resize_with_headroom(hint, n_max);
   for (std::size_t b = 0; b < n; ++b)
     if (src[b] != kNew && src[b] >= b) {
       history[b] = history[src[b]];
       active[b] = active[src[b]];
+      hint[b] = hint[src[b]];
     }
   for (std::size_t b = n; b-- > 0;)
     if (src[b] != kNew && src[b] < b) {
       history[b] = history[src[b]];
       active[b] = active[src[b]];
+      hint[b] = hint[src[b]];
     }
   for (std::size_t b = 0; b < n; ++b)
     if (src[b] == kNew) {
       history[b] = ContactHistory{};
       active[b] = 0;
+      hint[b] = 0;
     }
   history.resize(n);
   active.resize(n);
+  hint.resize(n);
   // Unchanged keys (a Verlet rebuild that found the same candidates) keep the revision,
   // so the orders derived from them are not recomputed.
   const bool same = new_keys == key_;
@@ -92,6 +97,7 @@ void PairList::restore(std::vector<std::uint64_t> keys, std::vector<ContactHisto
   key_ = std::move(keys);
   history = std::move(hist);
   active = std::move(act);
+  hint.assign(key_.size(), 0);
   revision_ = next_revision();
   for (std::vector<Vec2>* v : {&force, &point, &normal}) v->assign(key_.size(), Vec2{});
 }

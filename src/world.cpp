@@ -356,6 +356,7 @@ void World::contacts_stage(bool step_path) {
       Overlap overlap[kChunkCapacity];
       bool overlapping[kChunkCapacity];
       std::uint32_t index[kChunkCapacity];
+      std::uint16_t hint_in[kChunkCapacity], hint_out[kChunkCapacity];
       for (std::size_t c0 = home; c0 < stop;) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
         // step that formed its proof left it, not in contact and without history, which
@@ -369,11 +370,13 @@ void World::contacts_stage(bool step_path) {
           }
           index[nq] = static_cast<std::uint32_t>(c1);
           query[nq] = {grains.world(i), grains.world(j)};
+          hint_in[nq] = step_path ? pairs.hint[c1] : std::uint16_t{0};
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
           ++nq;
         }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
-        intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes);
+        intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes,
+                               hint_in, hint_out);
         c0 = c1;
         for (std::size_t q = 0; q < nq; ++q) {
           const std::size_t p = index[q];
@@ -382,6 +385,7 @@ void World::contacts_stage(bool step_path) {
           const std::uint32_t i = PairList::first(pairs.key(p));
           const std::uint32_t j = PairList::second(pairs.key(p));
           const Overlap& ov = overlap[q];
+          if (step_path) pairs.hint[p] = hint_out[q];
           if (!overlapping[q]) {
             // Separation ends the contact: its history dies with it (model.md §2).
             pairs.active[p] = 0;

@@ -25,7 +25,7 @@ std::vector<MemoryItem> World::memory_breakdown() const {
        bytes(g.area) + bytes(g.mass) + bytes(g.inertia) + bytes(g.radius) + bytes(g.material) + bytes(g.motion)},
       {"grains.gear (lin + ang)", bytes(g.lin) + bytes(g.ang)},
       {"grains.forces", bytes(g.force) + bytes(g.torque)},
-      {"pairs.keys + active", bytes(pairs.keys()) + bytes(pairs.active)},
+      {"pairs.keys + active + hint", bytes(pairs.keys()) + bytes(pairs.active) + bytes(pairs.hint)},
       {"pairs.history", bytes(pairs.history)},
       {"pairs.force + point + normal", bytes(pairs.force) + bytes(pairs.point) + bytes(pairs.normal)},
       {"broadphase (reference positions)", bytes(broadphase.ref_position) + bytes(broadphase.ref_angle)},

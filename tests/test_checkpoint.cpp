@@ -5,6 +5,7 @@
 #include "process_support.hpp"
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -157,6 +158,51 @@ TEST(Checkpoint, WritingTwiceKeepsThePreviousAndItRestarts) {
   w.run(50);
   EXPECT_EQ(state_hash(p), state_hash(w));
   EXPECT_EQ(state_hash(copy), state_hash(w));
+}
+
+TEST(Checkpoint, OverlapHintsAreRestoredCheckedAndOptional) {
+  // The overlap kernel's hints (PairList::hint) decide the next step's overlaps where they
+  // certify (docs/geometry.md, "The last step's crossings"), so they are part of the state
+  // (RestoredRunContinuesBitIdentically and SerialisationIsCompleteAndDeterministic restore
+  // them too). Here: they round-trip exactly, a value that is not a hint is refused with
+  // the key, and a checkpoint without the section (written before hints existed) still
+  // restores, with no hints.
+  World w = falling_sample();
+  w.run(kN);  // settled on the box: many contacts
+  std::size_t hinted = 0;
+  for (std::uint16_t h : w.pairs.hint) hinted += h != 0;
+  ASSERT_GT(hinted, 20u) << "the run must carry hints for the test to mean anything";
+  Checkpoint c = make_checkpoint(w);
+  ASSERT_EQ(c.sections.count("pair_hints"), 1u);
+  EXPECT_EQ(restore_world(c, "mem").pairs.hint, w.pairs.hint);
+
+  for (std::uint16_t bad : {std::uint16_t{0x0001}, std::uint16_t{0x9000}, std::uint16_t{0xffff}}) {
+    Checkpoint d = c;
+    std::vector<std::uint16_t> hints = w.pairs.hint;
+    hints[hints.size() / 2] = bad;
+    BinWriter h;
+    h.put_vector(hints);
+    d.sections["pair_hints"] = h.bytes;
+    const std::string what = input_error_reason([&] { restore_world(d, "f.bin"); });
+    EXPECT_NE(what.find("f.bin:0: pair_hints.hint: pair "), std::string::npos) << what;
+    EXPECT_NE(what.find("neither 0 nor a hint"), std::string::npos) << what;
+  }
+  {
+    Checkpoint d = c;
+    BinWriter h;
+    h.put_vector(std::vector<std::uint16_t>(w.pairs.size() + 1, 0));
+    d.sections["pair_hints"] = h.bytes;
+    EXPECT_NE(input_error_reason([&] { restore_world(d, "f.bin"); }).find("pair_hints.hint"), std::string::npos);
+  }
+  Checkpoint old = c;
+  old.sections.erase("pair_hints");
+  World r = restore_world(old, "old.bin");
+  EXPECT_EQ(std::count(r.pairs.hint.begin(), r.pairs.hint.end(), std::uint16_t{0}),
+            static_cast<std::ptrdiff_t>(r.pairs.size()));
+  r.run(50);  // and it runs on, the hints formed again by its first step
+  std::size_t again = 0;
+  for (std::uint16_t h : r.pairs.hint) again += h != 0;
+  EXPECT_GT(again, 20u);
 }
 
 TEST(Checkpoint, DamagedFilesAreRefusedWithTheReason) {

@@ -10,6 +10,7 @@
 #include <omp.h>
 #endif
 
+#include "polydem/overlap.hpp"
 #include "polydem/state_hash.hpp"
 #include "polydem/voronoi.hpp"
 #include "polydem/world.hpp"
@@ -83,4 +84,17 @@ TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
     EXPECT_EQ(h1, settle_hash(2, 7, 3000));
   }
   EXPECT_NE(h1, settle_hash(1, 8, 3000)) << "a different seed must give a different state";
+}
+
+TEST(Determinism, EveryOverlapSimdLevelGivesTheSameRun) {
+  // The overlap kernel's lanes (AVX-512) and its scalar path at every lower SIMD level
+  // follow one rule book, the walk from the last step's crossings included (its hints
+  // carry over from step to step): the same run, bit for bit, whichever the CPU has.
+  const int best = detail::overlap_simd_level();
+  const std::uint64_t h = settle_hash(1, 7, 3000);
+  for (int level = 0; level < best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    EXPECT_EQ(settle_hash(1, 7, 3000), h) << "SIMD level " << level << " against " << best;
+  }
+  detail::set_overlap_simd_limit(-1);
 }

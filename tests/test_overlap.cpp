@@ -612,6 +612,167 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
   detail::set_overlap_batch_vbmi2(true);
 }
 
+// The walk from the last step's crossings (docs/geometry.md, "The last step's crossings").
+// Shallow pairs as a dense step has them, mostly two crossings.
+std::vector<std::pair<Poly, Poly>> shallow_pairs(int count, std::uint64_t seed) {
+  SplitMix64 rng{seed};
+  std::vector<std::pair<Poly, Poly>> out;
+  for (int it = 0; it < count; ++it) {
+    const int n = 3 + it % 6, m = 3 + (it / 6) % 6;
+    const Poly a = random_convex(rng, {rng.range(-5, 5), rng.range(-5, 5)}, n);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(1.6, 2.6);
+    out.emplace_back(a, random_convex(rng, a[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, m));
+  }
+  return out;
+}
+
+TEST(OverlapWalk, TheTrueHintGivesTheSearchsBitsAndEveryOtherHintIsRefused) {
+  // A pair's hint names the two crossings of its last overlap. Where the matrices hold
+  // no exact zero, the certified walk and the full search take the same formulas, so the
+  // hint must change no bit; and only the true crossings may certify: every other hint
+  // (all 4096 values with the flag, most of them impossible, some with swapped roles or
+  // indices past the vertex counts) must fall back to the search and give its bits. The
+  // lanes and the scalar kernel at every SIMD level must agree on results and hints.
+  // Fails if the certificate skips a check (a chain vertex, a crossing's sign), or if the
+  // lanes and the scalar rule differ.
+  auto cases = shallow_pairs(900, 77);
+  // And crosses of two thin rectangles at random angles: four crossings, where a hint
+  // naming two real crossings is refused only by the chain checks.
+  SplitMix64 rng{78};
+  for (int it = 0; it < 60; ++it) {
+    const Vec2 c{rng.range(-3, 3), rng.range(-3, 3)};
+    const Poly bar = rect(-1.0, -0.2, 1.0, 0.2);
+    cases.emplace_back(transform(bar, rng.range(0, 3.2), c), transform(bar, rng.range(0.6, 2.5), c));
+  }
+  std::vector<OverlapQuery> q;
+  for (const auto& c : cases) q.push_back({c.first, c.second});
+  const std::size_t np = q.size();
+  const int best = detail::overlap_simd_level();
+  for (int level = 0; level <= best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    std::vector<Overlap> out0(np), out1(np);
+    std::unique_ptr<bool[]> hit0(new bool[np]), hit1(new bool[np]);
+    std::vector<std::uint16_t> h0(np), h1(np);
+    intersect_convex_batch(q, out0.data(), hit0.get(), nullptr, nullptr, h0.data());
+    std::size_t hinted = 0;
+    for (std::size_t k = 0; k < np; ++k) {
+      Overlap o;
+      std::uint16_t next = 1;
+      ASSERT_EQ(intersect_convex(q[k].a, q[k].b, o, 0, next), hit0[k]) << "level " << level << " pair " << k;
+      ASSERT_TRUE(same_bits(o, out0[k])) << "level " << level << " pair " << k;
+      ASSERT_EQ(next, h0[k]) << "level " << level << " pair " << k;
+      hinted += h0[k] != 0;
+      if (h0[k] != 0) ASSERT_TRUE(hit0[k] && out0[k].crossings == 2);
+    }
+    ASSERT_GT(hinted, np / 5) << "the cases must exercise the walk";
+    intersect_convex_batch(q, out1.data(), hit1.get(), nullptr, h0.data(), h1.data());
+    for (std::size_t k = 0; k < np; ++k) {
+      ASSERT_EQ(hit1[k], hit0[k]) << "level " << level << " pair " << k;
+      ASSERT_TRUE(same_bits(out1[k], out0[k])) << "level " << level << " pair " << k;
+      ASSERT_EQ(h1[k], h0[k]) << "level " << level << " pair " << k;
+    }
+    // Every other hint, for 24 hinted pairs: in the lanes (4096 copies of the pair at once)
+    // and one by one.
+    std::vector<std::uint16_t> all(4096), next(4096);
+    for (std::size_t v = 0; v < all.size(); ++v) all[v] = static_cast<std::uint16_t>(kOverlapHintValid | v);
+    std::size_t tried = 0;
+    for (std::size_t k = 0; k < np && tried < 24; ++k) {
+      if (h0[k] == 0) continue;
+      ++tried;
+      std::vector<OverlapQuery> same(all.size(), q[k]);
+      std::vector<Overlap> o(all.size());
+      std::unique_ptr<bool[]> h(new bool[all.size()]);
+      intersect_convex_batch(same, o.data(), h.get(), nullptr, all.data(), next.data());
+      for (std::size_t v = 0; v < all.size(); ++v) {
+        ASSERT_TRUE(h[v] && same_bits(o[v], out0[k]) && next[v] == h0[k])
+            << "level " << level << " pair " << k << " hint " << all[v] << " (true " << h0[k] << ")";
+        Overlap s;
+        std::uint16_t n1 = 0;
+        ASSERT_TRUE(intersect_convex(q[k].a, q[k].b, s, all[v], n1) && same_bits(s, out0[k]) && n1 == h0[k])
+            << "scalar, level " << level << " pair " << k << " hint " << all[v];
+      }
+    }
+    ASSERT_EQ(tried, 24u);
+    // Every hint, for 24 pairs with four crossings (no hint of their own).
+    tried = 0;
+    for (std::size_t k = 0; k < np && tried < 24; ++k) {
+      if (!hit0[k] || out0[k].crossings < 4) continue;
+      ++tried;
+      for (std::size_t v = 0; v < all.size(); ++v) {
+        Overlap s;
+        std::uint16_t n1 = 1;
+        ASSERT_TRUE(intersect_convex(q[k].a, q[k].b, s, all[v], n1) && same_bits(s, out0[k]) && n1 == 0)
+            << "scalar, level " << level << " pair " << k << " hint " << all[v];
+      }
+      std::vector<OverlapQuery> same(all.size(), q[k]);
+      std::vector<Overlap> o(all.size());
+      std::unique_ptr<bool[]> h(new bool[all.size()]);
+      intersect_convex_batch(same, o.data(), h.get(), nullptr, all.data(), next.data());
+      for (std::size_t v = 0; v < all.size(); ++v)
+        ASSERT_TRUE(h[v] && same_bits(o[v], out0[k]) && next[v] == 0)
+            << "level " << level << " pair " << k << " hint " << all[v];
+    }
+    ASSERT_EQ(tried, 24u);
+  }
+  detail::set_overlap_simd_limit(-1);
+}
+
+TEST(OverlapWalk, ACertifiedHintDecidesWhereAnExactZeroSendsTheSearchToTheGeneralPath) {
+  // a's corner (0, 0) lies exactly on the line of b's edge q -> r (y = x / 4, far from the
+  // overlap), so the search meets an exact zero and hands the pair to the general path.
+  // b's corner p pokes through a's edge x = 1: the overlap is the triangle p, (1, 0.475),
+  // (1, 0.55) (all in binary fractions), area 0.075 * 0.125 / 2. With the hint of those
+  // two crossings (b's edge 3 enters through a's edge 1, b's edge 0 leaves through it)
+  // the certificate holds, and the walk's two-crossing formulas decide instead: a
+  // different rule, so possibly other last bits, but the same overlap to round-off. The
+  // lanes and the scalar kernel must agree bit for bit on it at every SIMD level.
+  const Poly a = rect(0, 0, 1, 1);
+  const Poly b = {{0.875, 0.5}, {1.5, 0.375}, {2.0, 0.5}, {1.5, 0.75}};
+  const std::uint16_t hint = kOverlapHintValid | (8 * 3 + 1) | (8 * 0 + 1) << 6;
+  const double area = 0.5 * 0.075 * 0.125;
+  const Vec2 centroid{(0.875 + 1.0 + 1.0) / 3.0, (0.5 + 0.475 + 0.55) / 3.0};
+  // The same crossings, found by the search itself, once the zero is moved off.
+  {
+    Poly b_off = b;
+    for (Vec2& v : b_off) v.y += 1e-9;
+    Overlap o;
+    std::uint16_t next = 0;
+    ASSERT_TRUE(intersect_convex(a, b_off, o, 0, next));
+    ASSERT_EQ(next, hint);
+  }
+  const int best = detail::overlap_simd_level();
+  for (int level = 0; level <= best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    Overlap searched, walked;
+    std::uint16_t next_s = 1, next_w = 0;
+    ASSERT_TRUE(intersect_convex(a, b, searched, 0, next_s));
+    EXPECT_EQ(next_s, 0) << "the search must meet the zero and leave two crossings to the general path";
+    ASSERT_TRUE(intersect_convex(a, b, walked, hint, next_w));
+    EXPECT_EQ(next_w, hint);
+    EXPECT_EQ(walked.crossings, 2);
+    // Both to the kernel's round-off: its Green sums are taken about a[0], R = 2 from the
+    // overlap, so the area carries ~eps R^2 and the centroid ~eps R^3 / area (16 eps each).
+    const double eps = 16 * std::numeric_limits<double>::epsilon(), r = 2.0;
+    for (const Overlap* o : {&searched, &walked}) {
+      EXPECT_NEAR(o->area, area, eps * r * r);
+      EXPECT_NEAR(o->centroid.x, centroid.x, eps * r * r * r / area);
+      EXPECT_NEAR(o->centroid.y, centroid.y, eps * r * r * r / area);
+      EXPECT_NEAR(o->normal.x, -1.0, eps);  // from b (j) into a (i)
+      EXPECT_NEAR(o->normal.y, 0.0, eps);
+    }
+    // Eight lanes of the pair with the hint give the scalar walk's bits.
+    std::vector<OverlapQuery> q(8, OverlapQuery{a, b});
+    std::vector<std::uint16_t> in(8, hint), out_h(8);
+    std::vector<Overlap> out(8);
+    std::unique_ptr<bool[]> hit(new bool[8]);
+    intersect_convex_batch(q, out.data(), hit.get(), nullptr, in.data(), out_h.data());
+    for (int l = 0; l < 8; ++l) {
+      EXPECT_TRUE(hit[l] && same_bits(out[l], walked) && out_h[l] == hint) << "level " << level << " lane " << l;
+    }
+  }
+  detail::set_overlap_simd_limit(-1);
+}
+
 TEST(Overlap, BatchSettlesSeparatedPairsInItsLanes) {
   // Candidates whose boxes overlap around polygons that do not (8 % of a dense step's
   // candidate pairs): the lanes settle them without the scalar kernel when every edge of

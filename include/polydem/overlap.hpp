@@ -61,6 +61,18 @@ struct Overlap {
 /// with area 0) when they are disjoint or only touch.
 bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out);
 
+/// A pair's hint: the two crossings of its last two-crossing overlap, kOverlapHintValid |
+/// qe | ql << 6 with qe = 8 k1 + i1 (b's edge k1 enters a through a's edge i1) and ql the
+/// leaving one; 0 for none. Where the hint certifies (both crossings with strict signs,
+/// chains of at most two vertices strictly inside the other polygon), the overlap is
+/// taken from those crossings (docs/geometry.md, "The last step's crossings"), so the
+/// result depends on the hint: it is part of a pair's state.
+inline constexpr std::uint16_t kOverlapHintValid = 0x8000;
+
+/// intersect_convex starting from `hint`; `next` gets the hint for the pair's next step.
+bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out, std::uint16_t hint,
+                      std::uint16_t& next);
+
 /// One pair of intersect_convex_batch: grain i's polygon a and grain j's polygon b.
 struct OverlapQuery {
   std::span<const Vec2> a, b;
@@ -87,7 +99,8 @@ struct OverlapLaneCounts {
   std::uint64_t passes = 0, pairs = 0;
 };
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit,
-                                   OverlapLaneCounts* lanes = nullptr);
+                                   OverlapLaneCounts* lanes = nullptr, const std::uint16_t* hint_in = nullptr,
+                                   std::uint16_t* hint_out = nullptr);
 
 /// Reference implementation: the robust path intersect_convex falls back to (clipped-edge
 /// Green sums over both boundaries, O(n m), no boundary topology). Same contract and the

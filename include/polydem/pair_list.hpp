@@ -37,6 +37,9 @@ class PairList {
   /// the Coulomb limit was reached).
   std::vector<std::uint8_t> active;
   static constexpr std::uint8_t kSticking = 1, kSliding = 2;
+  /// The overlap kernel's note of the two crossings of the pair's last step (0: none; see
+  /// intersect_convex_batch). Part of the state: the next step's overlap depends on it.
+  std::vector<std::uint16_t> hint;
   // Per-step results used to accumulate forces on the grains.
   std::vector<Vec2> force;  ///< force on i (j receives -force)
   std::vector<Vec2> point;  ///< point of application (overlap centroid)
