@@ -325,6 +325,17 @@ struct Crossing {
   // (da, dan). Only certify8 reads them; elsewhere the compiler drops them.
   __m512d db, dbn, da, dan;
 };
+// The crossing point and its pieces from c's vertices and side values, divided only in
+// the lanes of `live`.
+POLYDEM_BATCH_TARGET void crossing_point8(Crossing& c, __mmask8 live) {
+  const __m512d t = _mm512_maskz_div_pd(live, c.db, _mm512_sub_pd(c.db, c.dbn));
+  c.px = _mm512_add_pd(c.bx, _mm512_mul_pd(t, c.bex));
+  c.py = _mm512_add_pd(c.by, _mm512_mul_pd(t, c.bey));
+  c.enter_b = piece8(c.px, c.py, c.blx, c.bly);
+  c.enter_a = piece8(c.ax, c.ay, c.px, c.py);
+  c.leave_b = piece8(c.bx, c.by, c.px, c.py);
+  c.leave_a = piece8(c.px, c.py, c.ajx, c.ajy);
+}
 POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
                                         __m512i q) {
   Crossing c;
@@ -349,13 +360,7 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
   c.dbn = dn;
   c.da = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ay, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ax, bx)));
   c.dan = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ajy, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ajx, bx)));
-  const __m512d t = _mm512_maskz_div_pd(live, d, _mm512_sub_pd(d, dn));
-  c.px = _mm512_add_pd(bx, _mm512_mul_pd(t, bex));
-  c.py = _mm512_add_pd(by, _mm512_mul_pd(t, bey));
-  c.enter_b = piece8(c.px, c.py, blx, bly);
-  c.enter_a = piece8(ax, ay, c.px, c.py);
-  c.leave_b = piece8(bx, by, c.px, c.py);
-  c.leave_a = piece8(c.px, c.py, ajx, ajy);
+  crossing_point8(c, live);
   return c;
 }
 
@@ -434,8 +439,10 @@ POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n
   const __m512i la = cyclic8(_mm512_and_si512(qe, seven), _mm512_and_si512(ql, seven), n);
   try_ &= _mm512_cmple_epi64_mask(lb, two) & _mm512_cmple_epi64_mask(la, two);
   if (try_ == 0) return 0;
-  c1 = crossing8(A, B, n, m, try_, qe);
-  c2 = crossing8(A, B, n, m, try_, ql);
+  // (No division yet: a lane without the crossings' signs may have db == dbn, and the
+  // scalar walk divides only after its checks.)
+  c1 = crossing8(A, B, n, m, 0, qe);
+  c2 = crossing8(A, B, n, m, 0, ql);
   // Entering: b_k1 outside a's edge line i1, b_l1 inside it; a_i1 inside b's edge line
   // k1, a_j1 outside it. Leaving: the other way round.
   __mmask8 ok = try_ & _mm512_cmp_pd_mask(c1.db, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c1.dbn, z, _CMP_GT_OQ) &
@@ -443,6 +450,8 @@ POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n
                 _mm512_cmp_pd_mask(c2.db, z, _CMP_GT_OQ) & _mm512_cmp_pd_mask(c2.dbn, z, _CMP_LT_OQ) &
                 _mm512_cmp_pd_mask(c2.da, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c2.dan, z, _CMP_GT_OQ);
   if (ok == 0) return 0;
+  crossing_point8(c1, ok);
+  crossing_point8(c2, ok);
   // The chains' vertices: b_l of c1 and b_k of c2, a_j of c2 and a_i of c1 (one vertex
   // twice where a chain has one).
   const __mmask8 hb = _mm512_cmpgt_epi64_mask(lb, zero), ha = _mm512_cmpgt_epi64_mask(la, zero);
@@ -560,7 +569,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
       _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hqe, 3), m) & _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hql, 3), m) &
       _mm512_cmplt_epi64_mask(_mm512_and_si512(hqe, _mm512_set1_epi64(7)), n) &
       _mm512_cmplt_epi64_mask(_mm512_and_si512(hql, _mm512_set1_epi64(7)), n);
-  Crossing w1, w2;  // (not zeroed: an 2.3 KB clear per pass, which took 9 % of the kernel)
+  Crossing w1, w2;  // (not zeroed: a 4 KiB clear per pass, which took 9 % of the kernel)
   const __mmask8 cert = hinted ? certify8(A, B, n, m, hinted, hqe, hql, w1, w2) : __mmask8(0);
   Many mc;  // (read only in the lanes of `many`, which a walk has none of)
   if (cert == 0xff)

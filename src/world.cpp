@@ -370,7 +370,7 @@ void World::contacts_stage(bool step_path) {
           }
           index[nq] = static_cast<std::uint32_t>(c1);
           query[nq] = {grains.world(i), grains.world(j)};
-          hint_in[nq] = step_path ? pairs.hint[c1] : std::uint16_t{0};
+          hint_in[nq] = pairs.hint[c1];  // (the forces of initialize_accelerations too: one rule)
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
           ++nq;
         }
@@ -619,7 +619,8 @@ std::vector<ContactRecord> World::contact_snapshot() const {
     ContactRecord r;
     r.i = PairList::first(pairs.key(p));
     r.j = PairList::second(pairs.key(p));
-    if (!intersect_convex(grains.world(r.i), grains.world(r.j), r.overlap)) continue;
+    std::uint16_t next = 0;  // (the step's rule: from the pair's hint)
+    if (!intersect_convex(grains.world(r.i), grains.world(r.j), r.overlap, pairs.hint[p], next)) continue;
     ContactHistory h = pairs.history[p];  // a copy: the world's history stays as it is
     ContactInput in{&r.overlap, Vec2{}, dt};
     law_->compute(in, pair_params(r.i, r.j), h, r.result);

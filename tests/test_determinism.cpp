@@ -90,6 +90,8 @@ TEST(Determinism, EveryOverlapSimdLevelGivesTheSameRun) {
   // The overlap kernel's lanes (AVX-512) and its scalar path at every lower SIMD level
   // follow one rule book, the walk from the last step's crossings included (its hints
   // carry over from step to step): the same run, bit for bit, whichever the CPU has.
+  // (Where the walk's rule differs from the search alone, an exact zero far from the
+  // overlap, is rare in such a run; OverlapWalk.ACertifiedHint... covers that case.)
   const int best = detail::overlap_simd_level();
   const std::uint64_t h = settle_hash(1, 7, 3000);
   for (int level = 0; level < best; ++level) {

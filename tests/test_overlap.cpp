@@ -613,6 +613,10 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
 }
 
 // The walk from the last step's crossings (docs/geometry.md, "The last step's crossings").
+// Puts the SIMD cap back when a test ends, also after a failed ASSERT.
+struct SimdCapReset {
+  ~SimdCapReset() { detail::set_overlap_simd_limit(-1); }
+};
 // Shallow pairs as a dense step has them, mostly two crossings.
 std::vector<std::pair<Poly, Poly>> shallow_pairs(int count, std::uint64_t seed) {
   SplitMix64 rng{seed};
@@ -632,9 +636,11 @@ TEST(OverlapWalk, TheTrueHintGivesTheSearchsBitsAndEveryOtherHintIsRefused) {
   // hint must change no bit; and only the true crossings may certify: every other hint
   // (all 4096 values with the flag, most of them impossible, some with swapped roles or
   // indices past the vertex counts) must fall back to the search and give its bits. The
-  // lanes and the scalar kernel at every SIMD level must agree on results and hints.
-  // Fails if the certificate skips a check (a chain vertex, a crossing's sign), or if the
-  // lanes and the scalar rule differ.
+  // lanes (level 2) and the scalar kernel (every level: its loaders and matrices differ
+  // per level) must agree on results and hints. Fails if the certificate skips a
+  // crossing's sign check or both chain checks (tried), or if the lanes and the scalar
+  // rule differ on these pairs.
+  const SimdCapReset reset;
   auto cases = shallow_pairs(900, 77);
   // And crosses of two thin rectangles at random angles: four crossings, where a hint
   // naming two real crossings is refused only by the chain checks.
@@ -721,11 +727,13 @@ TEST(OverlapWalk, ACertifiedHintDecidesWhereAnExactZeroSendsTheSearchToTheGenera
   // a's corner (0, 0) lies exactly on the line of b's edge q -> r (y = x / 4, far from the
   // overlap), so the search meets an exact zero and hands the pair to the general path.
   // b's corner p pokes through a's edge x = 1: the overlap is the triangle p, (1, 0.475),
-  // (1, 0.55) (all in binary fractions), area 0.075 * 0.125 / 2. With the hint of those
+  // (1, 0.55), area 0.075 * 0.125 / 2 (b's vertices are binary fractions, the crossings
+  // not). With the hint of those
   // two crossings (b's edge 3 enters through a's edge 1, b's edge 0 leaves through it)
   // the certificate holds, and the walk's two-crossing formulas decide instead: a
   // different rule, so possibly other last bits, but the same overlap to round-off. The
   // lanes and the scalar kernel must agree bit for bit on it at every SIMD level.
+  const SimdCapReset reset;
   const Poly a = rect(0, 0, 1, 1);
   const Poly b = {{0.875, 0.5}, {1.5, 0.375}, {2.0, 0.5}, {1.5, 0.75}};
   const std::uint16_t hint = kOverlapHintValid | (8 * 3 + 1) | (8 * 0 + 1) << 6;

@@ -83,13 +83,16 @@ struct OverlapQuery {
 /// intersect_convex one by one. Callers that fill the lanes in chunks count with it.
 constexpr bool fits_overlap_lanes(std::size_t n, std::size_t m) { return n >= 3 && m >= 3 && n <= 8 && m <= 8; }
 
-/// intersect_convex on each pair of `q`: hit[k] and out[k] are, bit for bit, what
-/// intersect_convex(q[k].a, q[k].b, out[k]) returns and writes (tested). On AVX-512 it
+/// intersect_convex on each pair of `q`: hit[k], out[k] (and hint_out[k]) are, bit for bit,
+/// what intersect_convex(q[k].a, q[k].b, out[k], hint_in[k], hint_out[k]) returns and
+/// writes (tested); without hint_in, with hint 0 for every pair; without hint_out, the
+/// next hints are dropped. hint_in and hint_out hold q.size() elements each and may be
+/// the same array (each pair's hint is read before its next one is written). On AVX-512 it
 /// evaluates eight pairs per pass, one pair per vector lane, so that the long dependency
 /// chains of one pair (crossing search, divisions, Green sums) run side by side with
 /// seven others instead of one after another; pairs that need the general rules
-/// (containment, a round-off tie in the crossings, a vertex exactly on an edge line, a
-/// short chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
+/// (containment, a round-off tie in the crossings, a vertex exactly on an edge line
+/// without a certified hint, a short chord) are handed to intersect_convex. `out` and `hit` hold q.size() elements.
 /// Returns how many pairs the vector lanes settled (0 without the lanes: see
 /// detail::overlap_batch_lanes): a figure for tests and benchmarks, not part of the result.
 /// With `lanes`, adds the eight-lane passes run and the pairs given to them: a pass that

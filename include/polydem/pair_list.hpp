@@ -50,7 +50,7 @@ class PairList {
   static std::uint32_t second(std::uint64_t k) { return static_cast<std::uint32_t>(k & 0xffffffffu); }
 
   /// Replaces the candidates by `new_keys` (sorted), carrying each surviving contact's
-  /// history and active flag over by key. Pairs that drop out were not in contact.
+  /// history, active flag and hint over by key. Pairs that drop out were not in contact.
   void replace(std::vector<std::uint64_t> new_keys);
   /// Sets the whole list (a checkpoint being loaded): keys strictly ascending with i < j,
   /// one history and one active flag per key (else std::invalid_argument, and the list
