@@ -1082,7 +1082,6 @@ int many_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, con
   return assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, Vec2{slx - sex, sly - sey}, crossings, o, o, out);
 }
 
-// Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case).
 // The side matrices' entries, formed as every SIMD level and the lanes form them: b's
 // vertex (px, py) with respect to a's edge line i, and a's vertex with respect to b's k.
 inline double side_of_b(const Soa& pa, int i, double px, double py) {
@@ -1166,6 +1165,8 @@ int walk(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa
   return two_crossings_from(a, b, o, pa, pb, qe, ql, d1, d1n, d2, d2n, next, out);
 }
 
+// Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case); sets
+// `next` to the pair's next hint where it returns 1 from two crossings.
 int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out, std::uint16_t hint,
                   std::uint16_t& next) {
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
@@ -1240,8 +1241,7 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   if (n < 3 || m < 3 || n > N || m > N) return false;
   const int r = two_crossings(a, b, out, hint, next);
   if (r >= 0) return r == 1;
-  next = 0;
-  return intersect_chains(a, b, out);
+  return intersect_chains(a, b, out);  // (next is still 0: only two crossings set it)
 }
 
 bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {

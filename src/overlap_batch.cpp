@@ -40,8 +40,7 @@ namespace polydem {
 #if defined(__x86_64__) && defined(__GNUC__)
 namespace {
 
-constexpr int kLanes = 8;  // pairs per pass
-constexpr std::int64_t kHintValid = kOverlapHintValid;  // a hint's flag: it names two crossings (certify8)
+constexpr int kLanes = 8;                                       // pairs per pass
 constexpr int kVerts = overlap_rules::kTwoCrossingMaxVertices;  // as two_crossings in overlap.cpp
 static_assert(kVerts == 8, "a polygon's vertices are the eight lanes of one register");
 static_assert(fits_overlap_lanes(kVerts, kVerts) && !fits_overlap_lanes(kVerts + 1, 3), "the lanes' vertex counts");
@@ -336,8 +335,8 @@ POLYDEM_BATCH_TARGET void crossing_point8(Crossing& c, __mmask8 live) {
   c.leave_b = piece8(c.bx, c.by, c.px, c.py);
   c.leave_a = piece8(c.px, c.py, c.ajx, c.ajy);
 }
-POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
-                                        __m512i q) {
+// The crossing's vertices and side values (no point yet).
+POLYDEM_BATCH_TARGET Crossing crossing_sides8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __m512i q) {
   Crossing c;
   c.k = _mm512_srli_epi64(q, 3);
   c.i = _mm512_and_si512(q, _mm512_set1_epi64(7));
@@ -360,6 +359,11 @@ POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i 
   c.dbn = dn;
   c.da = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ay, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ax, bx)));
   c.dan = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ajy, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ajx, bx)));
+  return c;
+}
+POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
+                                        __m512i q) {
+  Crossing c = crossing_sides8(A, B, n, m, q);
   crossing_point8(c, live);
   return c;
 }
@@ -420,7 +424,7 @@ POLYDEM_BATCH_TARGET __mmask8 inside8(const Poly8& Q, __m512d px, __m512d py, __
 }
 
 // The walk from the last step's crossings (docs/geometry.md, "The last step's crossings").
-// In the lanes of `try_`, hint h = kHintValid | qe | ql << 6 names the entering crossing
+// In the lanes of `try_`, hint h = kOverlapHintValid | qe | ql << 6 names the entering crossing
 // qe = 8 k1 + i1 (b's edge k1 through a's edge i1) and the leaving one ql = 8 k2 + i2 of
 // the pair's previous step. Returns the lanes where they certify: both crossings with
 // strict signs (the entries two_crossings' check reads), chains of at most two vertices,
@@ -441,8 +445,8 @@ POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n
   if (try_ == 0) return 0;
   // (No division yet: a lane without the crossings' signs may have db == dbn, and the
   // scalar walk divides only after its checks.)
-  c1 = crossing8(A, B, n, m, 0, qe);
-  c2 = crossing8(A, B, n, m, 0, ql);
+  c1 = crossing_sides8(A, B, n, m, qe);
+  c2 = crossing_sides8(A, B, n, m, ql);
   // Entering: b_k1 outside a's edge line i1, b_l1 inside it; a_i1 inside b's edge line
   // k1, a_j1 outside it. Leaving: the other way round.
   __mmask8 ok = try_ & _mm512_cmp_pd_mask(c1.db, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c1.dbn, z, _CMP_GT_OQ) &
@@ -563,12 +567,12 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   const __mmask8 boxes_apart =
       _mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
       _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ);
-  const __mmask8 hinted =
-      static_cast<__mmask8>(_mm512_test_epi64_mask(hint, _mm512_set1_epi64(kHintValid)) & ~odd & tame &
-                            ~boxes_apart) &
-      _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hqe, 3), m) & _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hql, 3), m) &
-      _mm512_cmplt_epi64_mask(_mm512_and_si512(hqe, _mm512_set1_epi64(7)), n) &
-      _mm512_cmplt_epi64_mask(_mm512_and_si512(hql, _mm512_set1_epi64(7)), n);
+  const __mmask8 hinted = static_cast<__mmask8>(_mm512_test_epi64_mask(hint, _mm512_set1_epi64(kOverlapHintValid)) &
+                                                ~odd & tame & ~boxes_apart) &
+                          _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hqe, 3), m) &
+                          _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hql, 3), m) &
+                          _mm512_cmplt_epi64_mask(_mm512_and_si512(hqe, _mm512_set1_epi64(7)), n) &
+                          _mm512_cmplt_epi64_mask(_mm512_and_si512(hql, _mm512_set1_epi64(7)), n);
   Crossing w1, w2;  // (not zeroed: a 4 KiB clear per pass, which took 9 % of the kernel)
   const __mmask8 cert = hinted ? certify8(A, B, n, m, hinted, hqe, hql, w1, w2) : __mmask8(0);
   Many mc;  // (read only in the lanes of `many`, which a walk has none of)
@@ -788,7 +792,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
     }
     live = done;
     // The next step's hint: the two crossings of a lane settled with exactly two.
-    hints = _mm512_maskz_or_epi64(static_cast<__mmask8>(done & ~more), _mm512_set1_epi64(kHintValid),
+    hints = _mm512_maskz_or_epi64(static_cast<__mmask8>(done & ~more), _mm512_set1_epi64(kOverlapHintValid),
                                   _mm512_or_si512(qe, _mm512_slli_epi64(ql, 6)));
   }
   alignas(64) std::int64_t h[kLanes];
