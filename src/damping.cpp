@@ -275,15 +275,14 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
     double removed = 0.0;
     if (lanes && sc.block_colour[b] != ContactSchedule::kMaxColours) {
       // A colour's block: eight contacts per vector pass (damping_lanes.hpp), the same
-      // bits as the loop below.
-      std::uint32_t pp[8], ii[8], jj[8];
-      double gn[8], gt[8];
+      // bits as the loop below. The block's contacts are listed first and its passes then
+      // run back to back: a pass is a long chain of dependent operations (load, lever
+      // arms, division, two impulses, store), and with the listing of the next pass's
+      // contacts between them the core had too few of the next pass's instructions in
+      // sight to start its chain while the previous one ran.
+      std::uint32_t pp[ContactSchedule::kBlock], ii[ContactSchedule::kBlock], jj[ContactSchedule::kBlock];
+      double gn[ContactSchedule::kBlock], gt[ContactSchedule::kBlock];
       int count = 0;
-      const auto pass = [&] {
-        damping_lanes::sweep8(gs.data(), pp, ii, jj, gn, gt, pairs.point.data(), pairs.normal.data(),
-                              pairs.history.data(), count, dt, inv_dt, removed);
-        count = 0;
-      };
       const std::uint32_t end = sc.block_end[b];
       for (std::uint32_t s = sc.block_start[b]; s < end; ++s) {
         if (ahead) fetch(s, end);
@@ -295,9 +294,11 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
         const ContactParams& cp = table(g.material[ii[count]], g.material[jj[count]]);
         gn[count] = cp.gamma_n;
         gt[count] = cp.gamma_t;
-        if (++count == 8) pass();
+        ++count;
       }
-      if (count > 0) pass();
+      for (int k = 0; k < count; k += 8)
+        damping_lanes::sweep8(gs.data(), pp + k, ii + k, jj + k, gn + k, gt + k, pairs.point.data(),
+                              pairs.normal.data(), pairs.history.data(), std::min(8, count - k), dt, inv_dt, removed);
       block_sum[b] = removed;
       return;
     }

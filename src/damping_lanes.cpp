@@ -6,6 +6,7 @@
 #include "damping_lanes.hpp"
 
 #include <atomic>
+#include <cstddef>
 
 #include "simd_lanes.hpp"
 
@@ -58,13 +59,28 @@ POLYDEM_LANES_TARGET void load_states(const ContactSchedule::GrainState* gs, con
 
 // Writes back the lanes of `m`: the free grains. A grain that is not free is never
 // written (as in the scalar code): contacts of one colour, on different threads, may
-// share it, and even an unchanged copy written back would be a data race.
+// share it, and even an unchanged copy written back would be a data race. Only the first
+// half of a state is written (vx, vy, w and px, unchanged): the sweep changes nothing
+// else, and four rows turn into eight lanes' halves with 8 permutes, not 24.
 POLYDEM_LANES_TARGET void store_states(ContactSchedule::GrainState* gs, const std::uint32_t* g, const State8& s,
                                        __mmask8 m) {
-  __m512d r[8] = {s.vx, s.vy, s.w, s.px, s.py, s.im, s.ii, s.pad};
-  simd::transpose8(r);
-  for (int l = 0; l < 8; ++l)
-    if ((m >> l) & 1u) _mm512_store_pd(reinterpret_cast<double*>(gs + g[l]), r[l]);
+  static_assert(offsetof(ContactSchedule::GrainState, vx) == 0 && offsetof(ContactSchedule::GrainState, vy) == 8 &&
+                offsetof(ContactSchedule::GrainState, w) == 16 && offsetof(ContactSchedule::GrainState, px) == 24);
+  // 128-bit block k of t0 = (vx, vy) of lane 2k, of t1 the same of lane 2k + 1; t2, t3
+  // the same of (w, px).
+  const __m512d t0 = _mm512_unpacklo_pd(s.vx, s.vy), t1 = _mm512_unpackhi_pd(s.vx, s.vy);
+  const __m512d t2 = _mm512_unpacklo_pd(s.w, s.px), t3 = _mm512_unpackhi_pd(s.w, s.px);
+  // Blocks k of t0 and t2 side by side: lane 2k's half; (k = 0, 1) and (k = 2, 3).
+  const __m512i lo = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0), hi = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
+  const __m512d h[4] = {_mm512_permutex2var_pd(t0, lo, t2), _mm512_permutex2var_pd(t1, lo, t3),
+                        _mm512_permutex2var_pd(t0, hi, t2), _mm512_permutex2var_pd(t1, hi, t3)};
+  // h[0] holds lanes 0 and 2, h[1] lanes 1 and 3, h[2] lanes 4 and 6, h[3] lanes 5 and 7.
+  for (int l = 0; l < 8; ++l) {
+    if (!((m >> l) & 1u)) continue;
+    const __m512d v = h[(l >> 2) * 2 + (l & 1)];
+    double* d = reinterpret_cast<double*>(gs + g[l]);
+    _mm256_store_pd(d, (l & 2) ? _mm512_extractf64x4_pd(v, 1) : _mm512_castpd512_pd256(v));
+  }
 }
 
 POLYDEM_LANES_TARGET __m512d cross8(__m512d ax, __m512d ay, __m512d bx, __m512d by) {
@@ -101,10 +117,18 @@ POLYDEM_LANES_TARGET __m512d impulse8(State8& a, State8& c, __m512d ex, __m512d 
   return _mm512_maskz_mov_pd(on, J);
 }
 
-// The vector of v(0..7), lane l = v(l), formed in registers.
-template <class F>
-POLYDEM_LANES_TARGET __m512d lanes8(F&& v) {
-  return _mm512_set_pd(v(7), v(6), v(5), v(4), v(3), v(2), v(1), v(0));
+// v[p[l]] in the low 128 bits, v[p[k]] in the high ones.
+POLYDEM_LANES_TARGET __m256d two_pairs(const Vec2* v, const std::uint32_t* p, int l, int k) {
+  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&v[p[l]].x)), _mm_loadu_pd(&v[p[k]].x), 1);
+}
+// Lane l = (x, y) of v[p[l]]: eight 16-byte loads put together, the (x, y) pairs split.
+POLYDEM_LANES_TARGET void pairs8(const Vec2* v, const std::uint32_t* p, __m512d& x, __m512d& y) {
+  // Blocks of 128 bits: (0, 2, 4, 6) and (1, 3, 5, 7), so that unpacking the low and the
+  // high elements of each block gives lanes 0..7 in order.
+  const __m512d even = _mm512_insertf64x4(_mm512_castpd256_pd512(two_pairs(v, p, 0, 2)), two_pairs(v, p, 4, 6), 1);
+  const __m512d odd = _mm512_insertf64x4(_mm512_castpd256_pd512(two_pairs(v, p, 1, 3)), two_pairs(v, p, 5, 7), 1);
+  x = _mm512_unpacklo_pd(even, odd);
+  y = _mm512_unpackhi_pd(even, odd);
 }
 
 #undef POLYDEM_LANES_TARGET
@@ -115,26 +139,27 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
                                                        const Vec2* point, const Vec2* normal, ContactHistory* history,
                                                        int count, double dt_s, double inv_dt_s, double& removed) {
   // Lanes past `count` repeat lane 0's grains (loaded, never stored) with zero rates.
-  std::uint32_t gi[8], gj[8], pk[8];
-  for (int l = 0; l < 8; ++l) {
-    const int s = l < count ? l : 0;
-    gi[l] = i[s];
-    gj[l] = j[s];
-    pk[l] = p[s];
+  std::uint32_t pad_i[8], pad_j[8], pad_p[8];
+  const std::uint32_t *gi = i, *gj = j, *pk = p;
+  if (count < 8) {
+    for (int l = 0; l < 8; ++l) {
+      const int s = l < count ? l : 0;
+      pad_i[l] = i[s];
+      pad_j[l] = j[s];
+      pad_p[l] = p[s];
+    }
+    gi = pad_i, gj = pad_j, pk = pad_p;
   }
-  // The lanes' values are formed in registers, not copied into arrays and loaded back as
-  // vectors: such a load waits for the eight stores just made to reach the cache (no
-  // store forwards to a load wider than itself).
-  const __m512d px = lanes8([&](int l) { return point[pk[l]].x; });
-  const __m512d py = lanes8([&](int l) { return point[pk[l]].y; });
-  const __m512d nrx = lanes8([&](int l) { return normal[pk[l]].x; });
-  const __m512d nry = lanes8([&](int l) { return normal[pk[l]].y; });
-  const __m512d rn = lanes8([&](int l) { return l < count ? gamma_n[l] : 0.0; });
-  const __m512d rt = lanes8([&](int l) { return l < count ? gamma_t[l] : 0.0; });
+  // (The contacts' lists were written before the block's first pass, so these wide loads
+  // of them do not wait for the stores: damp_contacts lists a block's contacts first.)
+  __m512d px, py, nrx, nry;
+  pairs8(point, pk, px, py);
+  pairs8(normal, pk, nrx, nry);
+  const __mmask8 valid = static_cast<__mmask8>((1u << count) - 1u);
+  const __m512d rn = _mm512_maskz_loadu_pd(valid, gamma_n), rt = _mm512_maskz_loadu_pd(valid, gamma_t);
   State8 a, c;
   load_states(gs, gi, a);
   load_states(gs, gj, c);
-  const __mmask8 valid = static_cast<__mmask8>((1u << count) - 1u);
   const __m512d z = _mm512_setzero_pd(), dt = _mm512_set1_pd(dt_s), inv_dt = _mm512_set1_pd(inv_dt_s);
   const __m512d inv_sum = _mm512_add_pd(a.im, c.im);
   // `if (inv_sum == 0.0) return;`: the contacts that go on.
