@@ -1,5 +1,6 @@
 #include "polydem/world.hpp"
 
+#include "polydem/block_ops.hpp"
 #include "polydem/damping.hpp"
 #include "polydem/fetch_ahead.hpp"
 #include "polydem/sincos.hpp"
@@ -33,6 +34,17 @@ static_assert(ContactSchedule::kSegmentBlock == kBlock, "the force order's segme
 // 8 vertices: 5 % of the pairs of the benchmark packings).
 constexpr std::size_t kOverlapChunk = 32;
 constexpr std::size_t kChunkCapacity = 2 * kOverlapChunk;
+// Grain g's force and torque plus (add_force) or minus a contact's force f at point c,
+// on raw arrays (World::contacts_stage keeps them in locals; World::add_force_to).
+using GearState = std::array<Vec2, gear::kOrder>;
+inline void add_force(Vec2* force, double* torque, const GearState* lin, std::uint32_t g, Vec2 f, Vec2 c) {
+  force[g] += f;
+  torque[g] += cross(c - lin[g][0], f);
+}
+inline void subtract_force(Vec2* force, double* torque, const GearState* lin, std::uint32_t g, Vec2 f, Vec2 c) {
+  force[g] -= f;
+  torque[g] -= cross(c - lin[g][0], f);
+}
 // Grains whose rotations the predictor forms together (sincos_block).
 constexpr std::ptrdiff_t kRotationBlock = 64;
 
@@ -223,10 +235,13 @@ bool World::predict() {
   // predicted rates for the contacts stage, world vertices, cleared force (all independent
   // per grain), the Verlet check (Broadphase::moved_too_far). The rotations' sines and
   // cosines of a block are formed together, in vector lanes (sincos_block: the same bits
-  // as one grain at a time).
+  // as one grain at a time), and so are the rates' divisions by dt and the roots of the
+  // Verlet check (block_ops.hpp: one grain at a time they waited on the divider).
   const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
-  for_index(nb, parallel(), stealing_, [this, n, listed, &moved](std::ptrdiff_t b) {
+  const double dt = settings_.dt;
+  for_index(nb, parallel(), stealing_, [this, n, listed, dt, &moved](std::ptrdiff_t b) {
     const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
+    const std::size_t len = static_cast<std::size_t>(i1 - i0);
     double phi[kRotationBlock] = {}, sn[kRotationBlock], cs[kRotationBlock];  // (= {}: GCC cannot see phi filled)
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
       start_position_[i] = grains.lin[i][0];
@@ -235,17 +250,27 @@ bool World::predict() {
       // predictor moves them exactly along their prescribed motion.
       gear::predict(grains.lin[i]);
       gear::predict(grains.ang[i]);
-      store_rates(static_cast<std::size_t>(i));
+      // The rates x'/dt and phi'/dt (store_rates), divided below.
+      step_.vec[i] = grains.lin[i][1];
+      step_.rot[i] = grains.ang[i][1];
       phi[i - i0] = grains.ang[i][0];
     }
-    sincos_block(phi, sn, cs, static_cast<std::size_t>(i1 - i0));
+    static_assert(sizeof(Vec2) == 2 * sizeof(double), "a Vec2 array is its components, x and y interleaved");
+    divide_block(&step_.vec[i0].x, 2 * len, dt);
+    divide_block(&step_.rot[i0], len, dt);
+    sincos_block(phi, sn, cs, len);
     bool far = false;
+    double shift[kRotationBlock];  // the translations since the build, squared, then their roots
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
       grains.update_world(static_cast<std::size_t>(i), cs[i - i0], sn[i - i0]);
       grains.force[i] = Vec2{};
       grains.torque[i] = 0.0;
-      if (listed) {
-        const double moved = broadphase.motion(grains, static_cast<std::size_t>(i));
+      if (listed) shift[i - i0] = broadphase.translation2(grains, static_cast<std::size_t>(i));
+    }
+    if (listed) {
+      sqrt_block(shift, len);
+      for (std::ptrdiff_t i = i0; i < i1; ++i) {
+        const double moved = broadphase.motion_of(shift[i - i0], grains, static_cast<std::size_t>(i));
         apart_.set_motion(static_cast<std::size_t>(i), moved);
         far |= broadphase.too_far(moved);
       }
@@ -352,6 +377,27 @@ void World::contacts_stage(bool step_path) {
         s = BlockSums{};
         sb = next;
       };
+      // The pair loop's arrays and settings, as locals: the lambdas capture by reference,
+      // and the loop stores bytes (the contacts' states), which may alias anything, so
+      // GCC loaded every captured value and every array's address again for each pair.
+      const std::uint64_t* const keys = pairs.keys().data();
+      std::uint16_t* const hints = pairs.hint.data();
+      std::uint8_t* const active = pairs.active.data();
+      ContactHistory* const history = pairs.history.data();
+      Vec2* const pair_force = pairs.force.data();
+      Vec2* const pair_point = pairs.point.data();
+      Vec2* const pair_normal = pairs.normal.data();
+      const GearState* const lin = grains.lin.data();
+      Vec2* const force = grains.force.data();
+      double* const torque = grains.torque.data();
+      const double* const radius = grains.radius.data();
+      const auto* const material = grains.material.data();
+      const ContactParams* const params = table_.data();
+      const unsigned materials = table_.count();
+      const bool on_step = step_path, one_thread = serial, recording = record_contacts;
+      const Vec2* const vel = velocity;
+      const double* const spin_rate = spin;
+      const double step_dt = dt, overlap_frac = frac;
       OverlapQuery query[kChunkCapacity];
       Overlap overlap[kChunkCapacity];
       bool overlapping[kChunkCapacity];
@@ -363,14 +409,14 @@ void World::contacts_stage(bool step_path) {
         // is what the kernel would find again ("Pairs proven apart").
         std::size_t nq = 0, for_lanes = 0, c1 = c0;
         for (; c1 < stop && for_lanes < kOverlapChunk && nq < kChunkCapacity; ++c1) {
-          const std::uint32_t i = PairList::first(pairs.key(c1)), j = PairList::second(pairs.key(c1));
+          const std::uint32_t i = PairList::first(keys[c1]), j = PairList::second(keys[c1]);
           if (leave_out && apart_.left_out(c1, i, j)) {
             ++blocks_[c1 / kBlock].left_apart;
             continue;
           }
           index[nq] = static_cast<std::uint32_t>(c1);
           query[nq] = {grains.world(i), grains.world(j)};
-          hint_in[nq] = pairs.hint[c1];  // (the forces of initialize_accelerations too: one rule)
+          hint_in[nq] = hints[c1];  // (the forces of initialize_accelerations too: one rule)
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
           ++nq;
         }
@@ -382,44 +428,45 @@ void World::contacts_stage(bool step_path) {
           const std::size_t p = index[q];
           const std::size_t b = p / kBlock;
           if (b != sb) close_sums(b);
-          const std::uint32_t i = PairList::first(pairs.key(p));
-          const std::uint32_t j = PairList::second(pairs.key(p));
+          const std::uint32_t i = PairList::first(keys[p]);
+          const std::uint32_t j = PairList::second(keys[p]);
           const Overlap& ov = overlap[q];
-          if (step_path) pairs.hint[p] = hint_out[q];
+          if (on_step) hints[p] = hint_out[q];
           if (!overlapping[q]) {
             // Separation ends the contact: its history dies with it (model.md §2).
-            pairs.active[p] = 0;
-            pairs.history[p] = ContactHistory{};
-            if (step_path) apart_.found_apart(p, i, j, grains);
+            active[p] = 0;
+            history[p] = ContactHistory{};
+            if (on_step) apart_.found_apart(p, i, j, grains);
             continue;
           }
-          if (step_path) apart_.found_overlapping(p);
+          if (on_step) apart_.found_overlapping(p);
           // Eq. (3): relative velocity of the two material points at the overlap centroid;
           // branch vectors point from each centre of mass to that point.
-          const Vec2 li = ov.centroid - grains.position(i);
-          const Vec2 lj = ov.centroid - grains.position(j);
-          const Vec2 vi = velocity[i] + cross(spin[i], li);
-          const Vec2 vj = velocity[j] + cross(spin[j], lj);
+          const Vec2 li = ov.centroid - lin[i][0];
+          const Vec2 lj = ov.centroid - lin[j][0];
+          const Vec2 vi = vel[i] + cross(spin_rate[i], li);
+          const Vec2 vj = vel[j] + cross(spin_rate[j], lj);
           ContactInput in;
           in.overlap = &ov;
           in.rel_velocity = vi - vj;
-          in.dt = dt;
+          in.dt = step_dt;
           ContactResult res;
-          law.compute(in, pair_params(i, j), pairs.history[p], res);
-          pairs.active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
-          pairs.force[p] = res.force;
-          pairs.point[p] = ov.centroid;
-          pairs.normal[p] = ov.normal;
-          if (serial)
-            add_contact_force(i, j, res.force, ov.centroid);
-          else
-            add_home_contact_force(i, j, res.force, ov.centroid, first_pair, home);
+          law.compute(in, params[material[i] * materials + material[j]], history[p], res);
+          active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
+          pair_force[p] = res.force;
+          pair_point[p] = ov.centroid;
+          pair_normal[p] = ov.normal;
+          // The force on i and j: on one thread on both, on threads on those whose home
+          // segment this is (a grain's first pair is at most this one, so at or after
+          // `home` means in this segment); the others' are late (accumulate_stage).
+          if (one_thread || first_pair[i] >= home) add_force(force, torque, lin, i, res.force, ov.centroid);
+          if (one_thread || first_pair[j] >= home) subtract_force(force, torque, lin, j, res.force, ov.centroid);
           s.en += res.energy_normal;
           s.et += res.energy_tangential;
           s.fric += res.friction_loss;
-          if (ov.depth > frac * std::min(grains.radius[i], grains.radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
+          if (ov.depth > overlap_frac * std::min(radius[i], radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
             bad_overlap_[b] = static_cast<std::uint32_t>(p);
-          if (record_contacts) records[p] = ContactRecord{i, j, ov, res};
+          if (recording) records[p] = ContactRecord{i, j, ov, res};
         }
       }
       close_sums(b1);
@@ -468,27 +515,14 @@ void World::contacts_stage(bool step_path) {
   }
 }
 
-// One contact's force f (on i, at point c; -f on j) added to grain i, j: on one thread, in
-// key order, to both; on threads, to those of its grains whose home segment starts at pair
-// `home` (its own segment: first_pair of ContactSchedule), the other ones' being late
-// (accumulate_stage). The same operations either way.
+// A contact's force f at point c added to grain i (-f to grain j): the contacts stage
+// on its home grains (to both on one thread, in key order), the accumulate stage for the
+// late ones (on threads). The same operations either way.
 inline void World::add_force_to(std::uint32_t i, Vec2 f, Vec2 c) {
-  grains.force[i] += f;
-  grains.torque[i] += cross(c - grains.position(i), f);
+  add_force(grains.force.data(), grains.torque.data(), grains.lin.data(), i, f, c);
 }
 inline void World::subtract_force_from(std::uint32_t j, Vec2 f, Vec2 c) {
-  grains.force[j] -= f;
-  grains.torque[j] -= cross(c - grains.position(j), f);
-}
-inline void World::add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c) {
-  add_force_to(i, f, c);
-  subtract_force_from(j, f, c);
-}
-inline void World::add_home_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c,
-                                          const std::uint32_t* first_pair, std::size_t home) {
-  // (A grain's first pair is at most this one, so at or after `home` means in this segment.)
-  if (first_pair[i] >= home) add_force_to(i, f, c);
-  if (first_pair[j] >= home) subtract_force_from(j, f, c);
+  subtract_force(grains.force.data(), grains.torque.data(), grains.lin.data(), j, f, c);
 }
 
 // The per-grain steps of the passes below, inline: called once per grain in a loop.
@@ -579,24 +613,34 @@ void World::account_work() {
 void World::correct() {
   const double h = 0.5 * settings_.dt * settings_.dt;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(grains.size());
-  // Grain i with the step's forces complete: the external books close, then the Gear
-  // corrector (model.md §4). Returns whether its new state is not finite.
-  const auto one = [this, h](std::size_t i) {
-    close_external_books(i);
-    if (grains.motion[i] != Motion::Free) return false;
-    gear::correct(grains.lin[i], grains.force[i] / grains.mass[i], h);
-    gear::correct(grains.ang[i], grains.torque[i] / grains.inertia[i], h);
-    const Vec2 x = grains.lin[i][0];
-    return !std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(grains.ang[i][0]) ||
-           !std::isfinite(grains.lin[i][1].x) || !std::isfinite(grains.lin[i][1].y);
-  };
+  static_assert(sizeof(Vec2) == 2 * sizeof(double), "a Vec2 array is its components, x and y interleaved");
   // The lowest bad grain, whichever thread finds it: a minimum does not depend on the order.
   std::atomic<std::uint32_t> lowest{std::uint32_t(-1)};
-  for_index(n, parallel(), stealing_, [&](std::ptrdiff_t i) {
-    if (!one(static_cast<std::size_t>(i))) return;
-    const std::uint32_t b = static_cast<std::uint32_t>(i);
-    for (std::uint32_t cur = lowest.load(std::memory_order_relaxed);
-         b < cur && !lowest.compare_exchange_weak(cur, b, std::memory_order_relaxed);) {
+  const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
+  for_index(nb, parallel(), stealing_, [&](std::ptrdiff_t b) {
+    const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
+    const std::size_t len = static_cast<std::size_t>(i1 - i0);
+    // The block's accelerations f/m and T/I, divided in vector lanes (block_ops.hpp; also
+    // for grains that are not free, whose values are not used).
+    Vec2 acc[kRotationBlock];
+    double turn[kRotationBlock];
+    divide_pairs_block(&grains.force[i0].x, &grains.mass[i0], &acc[0].x, len);
+    divide_each_block(&grains.torque[i0], &grains.inertia[i0], turn, len);
+    // Grain i with the step's forces complete: the external books close, then the Gear
+    // corrector (model.md §4); a state that is not finite is reported.
+    for (std::ptrdiff_t i = i0; i < i1; ++i) {
+      close_external_books(static_cast<std::size_t>(i));
+      if (grains.motion[i] != Motion::Free) continue;
+      gear::correct(grains.lin[i], acc[i - i0], h);
+      gear::correct(grains.ang[i], turn[i - i0], h);
+      const Vec2 x = grains.lin[i][0];
+      if (std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(grains.ang[i][0]) &&
+          std::isfinite(grains.lin[i][1].x) && std::isfinite(grains.lin[i][1].y))
+        continue;
+      const std::uint32_t bad = static_cast<std::uint32_t>(i);
+      for (std::uint32_t cur = lowest.load(std::memory_order_relaxed);
+           bad < cur && !lowest.compare_exchange_weak(cur, bad, std::memory_order_relaxed);) {
+      }
     }
   });
   const std::uint32_t bad = lowest.load();

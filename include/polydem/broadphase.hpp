@@ -32,8 +32,13 @@ class Broadphase {
   /// How far any point of grain i can have moved since the last build: its translation
   /// plus its rotation times its radius (a chord is no longer than its arc); only with
   /// has_list.
-  double motion(const Grains& g, std::size_t i) const {
-    return norm(g.position(i) - ref_position[i]) + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i];
+  double motion(const Grains& g, std::size_t i) const { return motion_of(std::sqrt(translation2(g, i)), g, i); }
+  /// motion() in two parts, for a pass that takes the roots of a block of grains at once
+  /// (World::predict): the squared translation since the build, and the motion from its
+  /// root.
+  double translation2(const Grains& g, std::size_t i) const { return norm2(g.position(i) - ref_position[i]); }
+  double motion_of(double translation, const Grains& g, std::size_t i) const {
+    return translation + std::fabs(g.angle(i) - ref_angle[i]) * g.radius[i];
   }
   /// Rebuilds `pairs` from the current world vertices, keeping history by key.
   void rebuild(const Grains& g, PairList& pairs, bool parallel = false);

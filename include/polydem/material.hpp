@@ -45,6 +45,8 @@ class PairTable {
   explicit PairTable(const std::vector<Material>& materials);
   const ContactParams& operator()(unsigned a, unsigned b) const { return table_[a * count_ + b]; }
   unsigned count() const { return count_; }
+  /// The table row by row: entry (a, b) at a * count() + b.
+  const ContactParams* data() const { return table_.data(); }
 
  private:
   unsigned count_ = 0;

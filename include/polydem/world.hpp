@@ -142,9 +142,6 @@ class World {
   void open_external_books(std::size_t i);
   void add_force_to(std::uint32_t i, Vec2 f, Vec2 c);
   void subtract_force_from(std::uint32_t j, Vec2 f, Vec2 c);
-  void add_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c);
-  void add_home_contact_force(std::uint32_t i, std::uint32_t j, Vec2 f, Vec2 c, const std::uint32_t* first_pair,
-                              std::size_t home);
   void external_stage();
   void close_external_books(std::size_t i);
   void correct();

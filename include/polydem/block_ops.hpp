@@ -1,0 +1,28 @@
+#pragma once
+// Divisions and square roots of the per-grain passes over a block of grains at once.
+//
+// Why: the predictor and the corrector divide each grain's rates and forces (x'/dt,
+// phi'/dt, f/m, T/I: ~4 divisions per grain) and take a root for the Verlet check. One
+// grain at a time these are scalar or two-lane instructions that wait for the core's one
+// divider; over a block they fill vector lanes (eight on AVX-512). Division and square
+// root are correctly rounded by IEEE 754 at every width, so the values are the ones a
+// grain-by-grain loop gives, bit for bit (tests/test_block_ops.cpp).
+#include <cstddef>
+
+namespace polydem {
+
+/// x[k] = x[k] / d for k < n.
+void divide_block(double* x, std::size_t n, double d);
+
+/// out[2k + c] = num[2k + c] / den[k] for k < n, c = 0, 1: the components of n vectors
+/// (x, y interleaved, as Vec2 arrays are) over one scalar each. out may be num.
+void divide_pairs_block(const double* num, const double* den, double* out, std::size_t n);
+
+/// out[k] = num[k] / den[k] for k < n. out may be num.
+void divide_each_block(const double* num, const double* den, double* out, std::size_t n);
+
+/// x[k] = sqrt(x[k]) for k < n (as std::sqrt gives; no errno for x < 0, which the callers
+/// do not pass: sums of squares).
+void sqrt_block(double* x, std::size_t n);
+
+}  // namespace polydem

@@ -1,0 +1,100 @@
+#include "polydem/block_ops.hpp"
+
+#include <cmath>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
+namespace polydem {
+
+namespace {
+
+#if defined(__x86_64__) && defined(__GNUC__)
+const bool g_avx512 = __builtin_cpu_supports("avx512f");
+
+// Eight lanes; the tail in masked lanes (masked-off lanes do not divide, so no flag is
+// raised by their contents).
+__attribute__((target("avx512f"))) void divide_avx512(double* x, std::size_t n, double d) {
+  const __m512d v = _mm512_set1_pd(d);
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8) _mm512_storeu_pd(x + k, _mm512_div_pd(_mm512_loadu_pd(x + k), v));
+  if (k < n) {
+    const __mmask8 m = static_cast<__mmask8>((1u << (n - k)) - 1u);
+    _mm512_mask_storeu_pd(x + k, m, _mm512_maskz_div_pd(m, _mm512_maskz_loadu_pd(m, x + k), v));
+  }
+}
+
+__attribute__((target("avx512f"))) void divide_pairs_avx512(const double* num, const double* den, double* out,
+                                                            std::size_t n) {
+  // Four vectors per pass: their eight components over their four scalars, each twice.
+  const __m512i twice = _mm512_set_epi64(3, 3, 2, 2, 1, 1, 0, 0);
+  std::size_t k = 0;
+  for (; k + 4 <= n; k += 4) {
+    const __m512d d = _mm512_permutexvar_pd(twice, _mm512_castpd256_pd512(_mm256_loadu_pd(den + k)));
+    _mm512_storeu_pd(out + 2 * k, _mm512_div_pd(_mm512_loadu_pd(num + 2 * k), d));
+  }
+  if (k < n) {
+    const unsigned left = static_cast<unsigned>(n - k);
+    const __mmask8 md = static_cast<__mmask8>((1u << left) - 1u), m = static_cast<__mmask8>((1u << (2 * left)) - 1u);
+    const __m512d d = _mm512_permutexvar_pd(twice, _mm512_maskz_loadu_pd(md, den + k));
+    _mm512_mask_storeu_pd(out + 2 * k, m, _mm512_maskz_div_pd(m, _mm512_maskz_loadu_pd(m, num + 2 * k), d));
+  }
+}
+
+__attribute__((target("avx512f"))) void divide_each_avx512(const double* num, const double* den, double* out,
+                                                           std::size_t n) {
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8)
+    _mm512_storeu_pd(out + k, _mm512_div_pd(_mm512_loadu_pd(num + k), _mm512_loadu_pd(den + k)));
+  if (k < n) {
+    const __mmask8 m = static_cast<__mmask8>((1u << (n - k)) - 1u);
+    _mm512_mask_storeu_pd(out + k, m,
+                          _mm512_maskz_div_pd(m, _mm512_maskz_loadu_pd(m, num + k), _mm512_maskz_loadu_pd(m, den + k)));
+  }
+}
+
+__attribute__((target("avx512f"))) void sqrt_avx512(double* x, std::size_t n) {
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8) _mm512_storeu_pd(x + k, _mm512_sqrt_pd(_mm512_loadu_pd(x + k)));
+  if (k < n) {
+    const __mmask8 m = static_cast<__mmask8>((1u << (n - k)) - 1u);
+    _mm512_mask_storeu_pd(x + k, m, _mm512_maskz_sqrt_pd(m, _mm512_maskz_loadu_pd(m, x + k)));
+  }
+}
+#endif
+
+}  // namespace
+
+void divide_block(double* x, std::size_t n, double d) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_avx512) return divide_avx512(x, n, d);
+#endif
+  for (std::size_t k = 0; k < n; ++k) x[k] = x[k] / d;
+}
+
+void divide_pairs_block(const double* num, const double* den, double* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_avx512) return divide_pairs_avx512(num, den, out, n);
+#endif
+  for (std::size_t k = 0; k < n; ++k) {
+    out[2 * k] = num[2 * k] / den[k];
+    out[2 * k + 1] = num[2 * k + 1] / den[k];
+  }
+}
+
+void divide_each_block(const double* num, const double* den, double* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_avx512) return divide_each_avx512(num, den, out, n);
+#endif
+  for (std::size_t k = 0; k < n; ++k) out[k] = num[k] / den[k];
+}
+
+void sqrt_block(double* x, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (g_avx512) return sqrt_avx512(x, n);
+#endif
+  for (std::size_t k = 0; k < n; ++k) x[k] = std::sqrt(x[k]);
+}
+
+}  // namespace polydem
