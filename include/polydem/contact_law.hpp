@@ -91,15 +91,13 @@ class CoulombSpringLaw final : public ContactLaw {
     // capped value, so |f_t| never exceeds mu f_n.
     const double trial = h.dx_t + vt * in.dt;
     const double cap = (p.kt > 0.0) ? p.mu * fn_total / p.kt : 0.0;
-    double dx_t = trial;
-    out.sliding = false;
-    out.friction_loss = 0.0;
-    if (std::fabs(trial) > cap) {
-      dx_t = std::copysign(cap, trial);
-      out.sliding = true;
-      // Energy dissipated by the slip of this step: the capped force times the slip length.
-      out.friction_loss = p.kt * cap * (std::fabs(trial) - cap);
-    }
+    // (Selects, not a branch: which contacts slide follows no pattern a branch predicts.)
+    const double magnitude = std::fabs(trial);
+    const bool slides = magnitude > cap;
+    const double dx_t = slides ? std::copysign(cap, trial) : trial;
+    out.sliding = slides;
+    // Energy dissipated by the slip of this step: the capped force times the slip length.
+    out.friction_loss = slides ? p.kt * cap * (magnitude - cap) : 0.0;
     h.dx_t = dx_t;
     const double ft = -p.kt * dx_t;
 
