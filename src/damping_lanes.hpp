@@ -1,6 +1,6 @@
 #pragma once
 // Eight contacts of one colour per AVX-512 pass for the damping sweep (damping.cpp;
-// docs/performance.md, "Damping on eight lanes").
+// docs/performance.md, "The damping's passes and the per-grain divisions").
 #include <cstdint>
 
 #include "polydem/contact_law.hpp"
