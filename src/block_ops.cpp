@@ -1,5 +1,6 @@
 #include "polydem/block_ops.hpp"
 
+#include <atomic>
 #include <cmath>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -10,8 +11,17 @@ namespace polydem {
 
 namespace {
 
+std::atomic<bool> g_lanes_allowed{true};
+
 #if defined(__x86_64__) && defined(__GNUC__)
 const bool g_avx512 = __builtin_cpu_supports("avx512f");
+bool lanes() { return g_avx512 && g_lanes_allowed.load(std::memory_order_relaxed); }
+
+// GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
+// intrinsics (-Wmaybe-uninitialized false positive); it does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 // Eight lanes; the tail in masked lanes (masked-off lanes do not divide, so no flag is
 // raised by their contents).
@@ -62,20 +72,33 @@ __attribute__((target("avx512f"))) void sqrt_avx512(double* x, std::size_t n) {
     _mm512_mask_storeu_pd(x + k, m, _mm512_maskz_sqrt_pd(m, _mm512_maskz_loadu_pd(m, x + k)));
   }
 }
+
+#pragma GCC diagnostic pop
 #endif
 
 }  // namespace
 
+namespace detail {
+void set_block_ops_lanes(bool enabled) { g_lanes_allowed.store(enabled, std::memory_order_relaxed); }
+bool block_ops_lanes() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  return lanes();
+#else
+  return false;
+#endif
+}
+}  // namespace detail
+
 void divide_block(double* x, std::size_t n, double d) {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (g_avx512) return divide_avx512(x, n, d);
+  if (lanes()) return divide_avx512(x, n, d);
 #endif
   for (std::size_t k = 0; k < n; ++k) x[k] = x[k] / d;
 }
 
 void divide_pairs_block(const double* num, const double* den, double* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (g_avx512) return divide_pairs_avx512(num, den, out, n);
+  if (lanes()) return divide_pairs_avx512(num, den, out, n);
 #endif
   for (std::size_t k = 0; k < n; ++k) {
     out[2 * k] = num[2 * k] / den[k];
@@ -85,14 +108,14 @@ void divide_pairs_block(const double* num, const double* den, double* out, std::
 
 void divide_each_block(const double* num, const double* den, double* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (g_avx512) return divide_each_avx512(num, den, out, n);
+  if (lanes()) return divide_each_avx512(num, den, out, n);
 #endif
   for (std::size_t k = 0; k < n; ++k) out[k] = num[k] / den[k];
 }
 
 void sqrt_block(double* x, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (g_avx512) return sqrt_avx512(x, n);
+  if (lanes()) return sqrt_avx512(x, n);
 #endif
   for (std::size_t k = 0; k < n; ++k) x[k] = std::sqrt(x[k]);
 }

@@ -209,7 +209,7 @@ void ContactSchedule::update(const PairList& pairs, const Grains& g) {
 }
 
 namespace {
-constexpr std::uint32_t kPrefetch = 16;  // contacts ahead (a pass is 8)
+constexpr std::uint32_t kPrefetch = 16;  // contacts ahead in the block's listing (two passes)
 }
 
 double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double dt, ContactSchedule& sc,

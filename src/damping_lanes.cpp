@@ -150,8 +150,10 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
     }
     gi = pad_i, gj = pad_j, pk = pad_p;
   }
-  // (The contacts' lists were written before the block's first pass, so these wide loads
-  // of them do not wait for the stores: damp_contacts lists a block's contacts first.)
+  // Points and normals by 16-byte loads, two values at once. The rates come from the
+  // block's lists by vector loads: damp_contacts writes the lists before the block's first
+  // pass, so for every pass but the first (and for short blocks) those stores have long
+  // reached the cache.
   __m512d px, py, nrx, nry;
   pairs8(point, pk, px, py);
   pairs8(normal, pk, nrx, nry);

@@ -45,7 +45,8 @@ inline void subtract_force(Vec2* force, double* torque, const GearState* lin, st
   force[g] -= f;
   torque[g] -= cross(c - lin[g][0], f);
 }
-// Grains whose rotations the predictor forms together (sincos_block).
+// Grains whose rotations the predictor forms together (sincos_block), and whose divisions
+// the predictor and the corrector take together (block_ops.hpp).
 constexpr std::ptrdiff_t kRotationBlock = 64;
 
 // Prefetches the second grains of pairs [from, to) for the contacts stage: their
@@ -238,8 +239,7 @@ bool World::predict() {
   // as one grain at a time), and so are the rates' divisions by dt and the roots of the
   // Verlet check (block_ops.hpp: one grain at a time they waited on the divider).
   const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
-  const double dt = settings_.dt;
-  for_index(nb, parallel(), stealing_, [this, n, listed, dt, &moved](std::ptrdiff_t b) {
+  for_index(nb, parallel(), stealing_, [this, n, listed, &moved](std::ptrdiff_t b) {
     const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
     const std::size_t len = static_cast<std::size_t>(i1 - i0);
     double phi[kRotationBlock] = {}, sn[kRotationBlock], cs[kRotationBlock];  // (= {}: GCC cannot see phi filled)
@@ -250,14 +250,9 @@ bool World::predict() {
       // predictor moves them exactly along their prescribed motion.
       gear::predict(grains.lin[i]);
       gear::predict(grains.ang[i]);
-      // The rates x'/dt and phi'/dt (store_rates), divided below.
-      step_.vec[i] = grains.lin[i][1];
-      step_.rot[i] = grains.ang[i][1];
       phi[i - i0] = grains.ang[i][0];
     }
-    static_assert(sizeof(Vec2) == 2 * sizeof(double), "a Vec2 array is its components, x and y interleaved");
-    divide_block(&step_.vec[i0].x, 2 * len, dt);
-    divide_block(&step_.rot[i0], len, dt);
+    store_rates(static_cast<std::size_t>(i0), static_cast<std::size_t>(i1));
     sincos_block(phi, sn, cs, len);
     bool far = false;
     double shift[kRotationBlock];  // the translations since the build, squared, then their roots
@@ -280,6 +275,16 @@ bool World::predict() {
   return moved.load(std::memory_order_relaxed);
 }
 
+void World::store_rates(std::size_t i0, std::size_t i1) {
+  static_assert(sizeof(Vec2) == 2 * sizeof(double), "a Vec2 array is its components, x and y interleaved");
+  for (std::size_t i = i0; i < i1; ++i) {
+    step_.vec[i] = grains.lin[i][1];
+    step_.rot[i] = grains.ang[i][1];
+  }
+  divide_block(&step_.vec[i0].x, 2 * (i1 - i0), settings_.dt);
+  divide_block(&step_.rot[i0], i1 - i0, settings_.dt);
+}
+
 void World::clear_forces() {
   std::fill(grains.force.begin(), grains.force.end(), Vec2{});
   std::fill(grains.torque.begin(), grains.torque.end(), 0.0);
@@ -295,7 +300,8 @@ void World::initialize_accelerations() {
   const Energies books = energies;
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
-  for (std::size_t i = 0; i < grains.size(); ++i) store_rates(i);
+  for (std::size_t i0 = 0; i0 < grains.size(); i0 += kRotationBlock)
+    store_rates(i0, std::min(grains.size(), i0 + static_cast<std::size_t>(kRotationBlock)));
   contacts_stage(false);
   accumulate_stage();
   external_stage();
@@ -622,16 +628,16 @@ void World::correct() {
     const std::size_t len = static_cast<std::size_t>(i1 - i0);
     // The block's accelerations f/m and T/I, divided in vector lanes (block_ops.hpp; also
     // for grains that are not free, whose values are not used).
-    Vec2 acc[kRotationBlock];
-    double turn[kRotationBlock];
-    divide_pairs_block(&grains.force[i0].x, &grains.mass[i0], &acc[0].x, len);
+    // (Plain doubles: an array of Vec2 would be zeroed first.)
+    double acc[2 * kRotationBlock], turn[kRotationBlock];
+    divide_pairs_block(&grains.force[i0].x, &grains.mass[i0], acc, len);
     divide_each_block(&grains.torque[i0], &grains.inertia[i0], turn, len);
     // Grain i with the step's forces complete: the external books close, then the Gear
     // corrector (model.md §4); a state that is not finite is reported.
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
       close_external_books(static_cast<std::size_t>(i));
       if (grains.motion[i] != Motion::Free) continue;
-      gear::correct(grains.lin[i], acc[i - i0], h);
+      gear::correct(grains.lin[i], Vec2{acc[2 * (i - i0)], acc[2 * (i - i0) + 1]}, h);
       gear::correct(grains.ang[i], turn[i - i0], h);
       const Vec2 x = grains.lin[i][0];
       if (std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(grains.ang[i][0]) &&

@@ -2,7 +2,8 @@
 // bit: division and square root are correctly rounded, so any width must give the value
 // of `x / d` and `std::sqrt(x)` one element at a time, here computed by the test itself.
 // Every length up to 40 (the vector code's tails), random bit patterns (subnormals,
-// zeros of both signs, infinities, NaN), and guards after the block that must not change.
+// zeros of both signs, infinities, NaN), and guards after the block that must not change;
+// the vector lanes and the scalar loops (detail::set_block_ops_lanes) alike.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -47,17 +48,15 @@ std::vector<double> randoms(Rng& rng, std::size_t n) {
   return v;
 }
 
-// Equal bits, except that any NaN equals any NaN (the payload of a NaN result is the
-// CPU's choice at any width).
-bool same(double a, double b) {
-  return (std::isnan(a) && std::isnan(b)) || std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
-}
+// Equal bits, NaN results included (x86 forms them by the same rules at every width).
+bool same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
 void expect_guards(const std::vector<double>& v, std::size_t n, const char* what) {
   for (std::size_t k = n; k < v.size(); ++k) ASSERT_EQ(v[k], kGuard) << what << ": element " << k << " past " << n;
 }
 
-TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
+void check_block_ops(bool lanes) {
+  SCOPED_TRACE(lanes ? "lanes" : "scalar loops");
   Rng rng(20261215);
   for (int round = 0; round < 20; ++round) {
     for (std::size_t n = 0; n <= 40; ++n) {
@@ -97,6 +96,16 @@ TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
       }
     }
   }
+}
+
+TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
+  // Both paths: the vector lanes where the CPU has them, and the scalar loops.
+  for (const bool lanes : {true, false}) {
+    detail::set_block_ops_lanes(lanes);
+    check_block_ops(lanes);
+    detail::set_block_ops_lanes(true);
+  }
+  if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <omp.h>
 #endif
 
+#include "polydem/block_ops.hpp"
 #include "polydem/overlap.hpp"
 #include "polydem/state_hash.hpp"
 #include "polydem/voronoi.hpp"
@@ -84,6 +85,21 @@ TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
     EXPECT_EQ(h1, settle_hash(2, 7, 3000));
   }
   EXPECT_NE(h1, settle_hash(1, 8, 3000)) << "a different seed must give a different state";
+}
+
+TEST(Determinism, BlockDivisionsInLanesGiveTheSameRun) {
+  // The predictor's and the corrector's divisions and roots, taken for blocks of grains
+  // in vector lanes (block_ops.hpp), against their scalar loops: the same run, bit for
+  // bit (147 grains: blocks of 64, 64 and a tail of 19).
+  if (!detail::block_ops_lanes()) {
+    ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: not checked");
+    GTEST_SKIP() << "no AVX-512F: the block divisions take their scalar loops here";
+  }
+  const std::uint64_t h = settle_hash(1, 7, 3000);
+  detail::set_block_ops_lanes(false);
+  const std::uint64_t scalar = settle_hash(1, 7, 3000);
+  detail::set_block_ops_lanes(true);
+  EXPECT_EQ(scalar, h);
 }
 
 TEST(Determinism, EveryOverlapSimdLevelGivesTheSameRun) {

@@ -2,9 +2,9 @@
 // Divisions and square roots of the per-grain passes over a block of grains at once.
 //
 // Why: the predictor and the corrector divide each grain's rates and forces (x'/dt,
-// phi'/dt, f/m, T/I: ~4 divisions per grain) and take a root for the Verlet check. One
-// grain at a time these are scalar or two-lane instructions that wait for the core's one
-// divider; over a block they fill vector lanes (eight on AVX-512). Division and square
+// phi'/dt, f/m, T/I: six divisions per grain, four instructions as scalar or two-lane
+// ones) and take a root for the Verlet check. One grain at a time these wait for the
+// core's divider; over a block they fill vector lanes (eight on AVX-512). Division and square
 // root are correctly rounded by IEEE 754 at every width, so the values are the ones a
 // grain-by-grain loop gives, bit for bit (tests/test_block_ops.cpp).
 #include <cstddef>
@@ -24,5 +24,13 @@ void divide_each_block(const double* num, const double* den, double* out, std::s
 /// x[k] = sqrt(x[k]) for k < n (as std::sqrt gives; no errno for x < 0, which the callers
 /// do not pass: sums of squares).
 void sqrt_block(double* x, std::size_t n);
+
+namespace detail {
+/// Testing hook: with false, the functions above take their scalar loops (the same bits:
+/// tested). Not thread-safe: call only while no step runs.
+void set_block_ops_lanes(bool enabled);
+/// Whether they use vector lanes (AVX-512F on this CPU, and the hook allows it).
+bool block_ops_lanes();
+}  // namespace detail
 
 }  // namespace polydem

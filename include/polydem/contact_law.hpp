@@ -91,7 +91,8 @@ class CoulombSpringLaw final : public ContactLaw {
     // capped value, so |f_t| never exceeds mu f_n.
     const double trial = h.dx_t + vt * in.dt;
     const double cap = (p.kt > 0.0) ? p.mu * fn_total / p.kt : 0.0;
-    // (Selects, not a branch: which contacts slide follows no pattern a branch predicts.)
+    // (Written as selects, not a branch, for the compiler to form without one: which
+    // contacts slide follows no pattern a branch predicts.)
     const double magnitude = std::fabs(trial);
     const bool slides = magnitude > cap;
     const double dx_t = slides ? std::copysign(cap, trial) : trial;

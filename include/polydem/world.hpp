@@ -184,10 +184,9 @@ class World {
     std::vector<Vec2> vec;    // velocity, then external force
     std::vector<double> rot;  // spin, then external torque
   } step_;
-  void store_rates(std::size_t i) {
-    step_.vec[i] = grains.velocity(i, settings_.dt);
-    step_.rot[i] = grains.spin(i, settings_.dt);
-  }
+  /// Grains [i0, i1): step_.vec[i] = x'/dt and step_.rot[i] = phi'/dt (Grains::velocity,
+  /// spin), divided in vector lanes (block_ops.hpp: the same bits).
+  void store_rates(std::size_t i0, std::size_t i1);
 };
 
 }  // namespace polydem
