@@ -300,8 +300,7 @@ void World::initialize_accelerations() {
   const Energies books = energies;
   step_.vec.resize(grains.size());
   step_.rot.resize(grains.size());
-  for (std::size_t i0 = 0; i0 < grains.size(); i0 += kRotationBlock)
-    store_rates(i0, std::min(grains.size(), i0 + static_cast<std::size_t>(kRotationBlock)));
+  store_rates(0, grains.size());
   contacts_stage(false);
   accumulate_stage();
   external_stage();
@@ -398,8 +397,7 @@ void World::contacts_stage(bool step_path) {
       double* const torque = grains.torque.data();
       const double* const radius = grains.radius.data();
       const auto* const material = grains.material.data();
-      const ContactParams* const params = table_.data();
-      const unsigned materials = table_.count();
+      const PairTable::View params = table_.view();
       const bool on_step = step_path, one_thread = serial, recording = record_contacts;
       const Vec2* const vel = velocity;
       const double* const spin_rate = spin;
@@ -457,7 +455,7 @@ void World::contacts_stage(bool step_path) {
           in.rel_velocity = vi - vj;
           in.dt = step_dt;
           ContactResult res;
-          law.compute(in, params[material[i] * materials + material[j]], history[p], res);
+          law.compute(in, params(material[i], material[j]), history[p], res);
           active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
           pair_force[p] = res.force;
           pair_point[p] = ov.centroid;

@@ -43,10 +43,17 @@ class PairTable {
  public:
   PairTable() = default;
   explicit PairTable(const std::vector<Material>& materials);
-  const ContactParams& operator()(unsigned a, unsigned b) const { return table_[a * count_ + b]; }
+  /// The table as a value (its entries' address and count), for loops that keep it in
+  /// registers (World::contacts_stage: a reference to the table is reloaded after every
+  /// byte store). The one place where an entry's index is formed.
+  struct View {
+    const ContactParams* entries;
+    unsigned count;
+    const ContactParams& operator()(unsigned a, unsigned b) const { return entries[a * count + b]; }
+  };
+  View view() const { return {table_.data(), count_}; }
+  const ContactParams& operator()(unsigned a, unsigned b) const { return view()(a, b); }
   unsigned count() const { return count_; }
-  /// The table row by row: entry (a, b) at a * count() + b.
-  const ContactParams* data() const { return table_.data(); }
 
  private:
   unsigned count_ = 0;
