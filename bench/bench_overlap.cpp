@@ -296,22 +296,35 @@ const GuessedPairs& guessed_hexagons() {
 }
 
 // The contacts of the 400-grain step benchmark's packing (BM_Step/20, step_scene.hpp)
-// after its settling, with at most 8 vertices each (the lanes' pairs): the overlaps the
-// step evaluates, ~0.05 % of a grain deep, so the chains are short.
+// after its settling whose polygons' vertex counts n, m pass `keep`.
+template <class Keep>
+GuessedPairs step_contact_pairs(Keep keep) {
+  const auto w = polydem::bench::make_step_world({});
+  std::vector<std::vector<Vec2>> all;
+  for (std::size_t p = 0; p < w->pairs.size(); ++p) {
+    if (!w->pairs.active[p]) continue;
+    const auto a = w->grains.world(polydem::PairList::first(w->pairs.key(p)));
+    const auto b = w->grains.world(polydem::PairList::second(w->pairs.key(p)));
+    if (!keep(a.size(), b.size())) continue;
+    all.emplace_back(a.begin(), a.end());
+    all.emplace_back(b.begin(), b.end());
+  }
+  return guess_pairs(std::move(all));
+}
+
+// Those with at most 8 vertices each (the lanes' pairs): the overlaps the step evaluates,
+// ~0.05 % of a grain deep, so the chains are short.
 const GuessedPairs& guessed_step_pairs() {
-  static const GuessedPairs g = [] {
-    const auto w = polydem::bench::make_step_world({});
-    std::vector<std::vector<Vec2>> all;
-    for (std::size_t p = 0; p < w->pairs.size(); ++p) {
-      if (!w->pairs.active[p]) continue;
-      const auto a = w->grains.world(polydem::PairList::first(w->pairs.key(p)));
-      const auto b = w->grains.world(polydem::PairList::second(w->pairs.key(p)));
-      if (!polydem::fits_overlap_lanes(a.size(), b.size())) continue;
-      all.emplace_back(a.begin(), a.end());
-      all.emplace_back(b.begin(), b.end());
-    }
-    return guess_pairs(std::move(all));
-  }();
+  static const GuessedPairs g = step_contact_pairs(polydem::fits_overlap_lanes);
+  return g;
+}
+
+// Those with a polygon of 9..16 vertices (~5 % of them), which the lanes hand to
+// intersect_convex's general path one by one (docs/performance.md, "Wide pairs in vector
+// lanes, measured and dropped").
+const GuessedPairs& guessed_wide_step_pairs() {
+  static const GuessedPairs g = step_contact_pairs(
+      [](std::size_t n, std::size_t m) { return !polydem::fits_overlap_lanes(n, m) && n <= 16 && m <= 16; });
   return g;
 }
 
@@ -357,6 +370,7 @@ BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons, false>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, false>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons, true>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, true>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_wide_step_pairs, false>);
 
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {

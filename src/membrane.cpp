@@ -297,11 +297,16 @@ class Builder {
     // A grain in several of the cells is tested again in each (same verdict).
     ggrid_.cover(seg, 2, [&](std::size_t c) {
       for (u32 i = gcell_start_[c]; i < gcell_start_[c + 1] && !hit; ++i) {
-        const u32 g = gcell_grains_[i];
-        for (u32 k = off_[g]; k < off_[g + 1] && !hit; ++k) {
-          const Vec2 q1 = wv_[k], q2 = wv_[(k + 1 == off_[g + 1]) ? off_[g] : k + 1];
-          hit = orient_sign(pp, pq, q1) * orient_sign(pp, pq, q2) < 0 &&
-                orient_sign(q1, q2, pp) * orient_sign(q1, q2, pq) < 0;
+        const u32 g = gcell_grains_[i], b = off_[g], e = off_[g + 1];
+        // The side of each vertex of g with respect to the segment's line is formed once (a
+        // vertex ends two edges): the same predicates as edge by edge, half the calls.
+        const int s0 = orient_sign(pp, pq, wv_[b]);
+        int sk = s0;
+        for (u32 k = b; k < e && !hit; ++k) {
+          const u32 k1 = (k + 1 == e) ? b : k + 1;
+          const int sn = (k1 == b) ? s0 : orient_sign(pp, pq, wv_[k1]);
+          hit = sk * sn < 0 && orient_sign(wv_[k], wv_[k1], pp) * orient_sign(wv_[k], wv_[k1], pq) < 0;
+          sk = sn;
         }
       }
     });
