@@ -319,12 +319,10 @@ const GuessedPairs& guessed_step_pairs() {
   return g;
 }
 
-// Those with a polygon of 9..16 vertices (~5 % of them), which the lanes hand to
-// intersect_convex's general path one by one (docs/performance.md, "Wide pairs in vector
-// lanes, measured and dropped").
+// Those with a polygon of 9..16 vertices (~5 % of them: the wide pairs, which batch_wide
+// takes where they have a hint; docs/performance.md, "Wide pairs in vector lanes").
 const GuessedPairs& guessed_wide_step_pairs() {
-  static const GuessedPairs g = step_contact_pairs(
-      [](std::size_t n, std::size_t m) { return !polydem::fits_overlap_lanes(n, m) && n <= 16 && m <= 16; });
+  static const GuessedPairs g = step_contact_pairs(polydem::has_wide_hints);
   return g;
 }
 
@@ -371,6 +369,28 @@ BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, false>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_hexagons, true>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_step_pairs, true>);
 BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_wide_step_pairs, false>);
+BENCHMARK(BM_OverlapPolydemBatchOnWalkPairs<guessed_wide_step_pairs, true>);
+
+// The wide pairs one at a time through intersect_convex with their hints (the scalar
+// walk), against the sixteen-vertex lanes above.
+void BM_OverlapWideOneByOneHinted(benchmark::State& st) {
+  const GuessedPairs& g = guessed_wide_step_pairs();
+  const std::size_t n = g.q.size();
+  std::vector<polydem::Overlap> out(n);
+  std::vector<std::uint16_t> hint(n), next(n);
+  std::unique_ptr<bool[]> hit(new bool[n]);
+  polydem::intersect_convex_batch(g.q, out.data(), hit.get(), nullptr, nullptr, hint.data());
+  for (auto _ : st) {
+    double acc = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      polydem::intersect_convex(g.q[i].a, g.q[i].b, out[i], hint[i], next[i]);
+      acc += out[i].depth + out[i].centroid.x;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  set_counters(st, n);
+}
+BENCHMARK(BM_OverlapWideOneByOneHinted);
 
 // The robust reference path (both side matrices, clipped-edge Green sums), for scale.
 void BM_OverlapPolydemReference(benchmark::State& st) {

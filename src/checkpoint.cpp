@@ -388,7 +388,7 @@ World restore_world(const Checkpoint& c, const std::string& file) {
       if (hints[k] != 0 && (hints[k] & ~std::uint16_t{0x0fff}) != kOverlapHintValid)
         throw InputError(file, 0, "pair_hints.hint",
                          "pair " + std::to_string(k) + ": " + std::to_string(hints[k]) +
-                             " is neither 0 nor a hint (0x8000 | two 6-bit crossings)");
+                             " is neither 0 nor a hint (0x8000 | 12 bits of crossings)");
     w.pairs.hint = std::move(hints);
   }
   return w;

@@ -55,6 +55,15 @@ inline int bitcount(std::uint32_t x) {
 
 using overlap_rules::kTouchAreaRel;
 
+// A pair's hint (overlap.hpp, kOverlapHintValid): entering crossing at b's edge k1 through
+// a's edge i1, leaving one at (k2, i2); for a wide pair by the chains' lengths lb, la.
+inline std::uint16_t narrow_hint(int k1, int i1, int k2, int i2) {
+  return static_cast<std::uint16_t>(kOverlapHintValid | (8 * k1 + i1) | (8 * k2 + i2) << 6);
+}
+inline std::uint16_t wide_hint(int k1, int i1, int lb, int la) {
+  return static_cast<std::uint16_t>(kOverlapHintValid | k1 | i1 << 4 | lb << 8 | la << 10);
+}
+
 // Vertex arrays are padded with zero edges to a multiple of four lanes, so the side loop
 // below can work on two or four edges at a time; the padding lanes give side 0 and are
 // masked out.
@@ -405,11 +414,22 @@ bool intersect_robust(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 // crossing, the edge of a it lies on. The overlap boundary then follows a's boundary from
 // one chain's end to the next chain's start (convexity: both boundaries are visited in
 // CCW order), so a's vertices inside b need no test. Divisions happen only at crossings.
+// With `next` (wide pairs, has_wide_hints), a chain assembly of exactly two crossings
+// also leaves the pair's next hint there.
 template <class Rows>
 bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
-                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out);
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out, std::uint16_t* next = nullptr);
 
-static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out) {
+namespace {
+int walk(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb, std::uint16_t hint,
+         std::uint16_t& next, Overlap& out);
+}  // namespace
+
+// With `next` (a wide pair: docs/geometry.md, "Wide pairs"), a certified `hint` decides
+// first (the walk, as two_crossings takes it for smaller pairs), and the chain assembly
+// leaves the next hint.
+static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out, std::uint16_t hint = 0,
+                             std::uint16_t* next = nullptr) {
   out = Overlap{};
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n < 3 || m < 3 || n > N || m > N) return false;
@@ -419,18 +439,22 @@ static bool intersect_chains(std::span<const Vec2> a, std::span<const Vec2> b, O
   load(a, o, pa);
   load(b, o, pb, false);  // b's vertices are the rows of the side matrix: no padding
   if (pa.hi_x <= pb.lo_x || pb.hi_x <= pa.lo_x || pa.hi_y <= pb.lo_y || pb.hi_y <= pa.lo_y) return false;
+  if (next && (hint & kOverlapHintValid)) {
+    const int r = walk(a, b, o, pa, pb, hint, *next, out);
+    if (r >= 0) return r == 1;  // -1 (an implausible area) and -2 (no certificate): the general rules
+  }
 
   alignas(16) double db[N][NP];  // db[k][i]: vertex k of b w.r.t. edge i of a
   std::uint32_t vb[N], zb[N];
   side_matrix(pb, m, pa, n, db, vb, zb);
-  return chains_core(a, b, pa, pb, db, vb, zb, out);
+  return chains_core(a, b, pa, pb, db, vb, zb, out, next);
 }
 
 // The chain assembly of intersect_chains from a side matrix already computed (rows: b's
 // vertices, columns: a's edges; vb, zb: masks of negative / exactly-zero entries).
 template <class Rows>
 bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa, const Soa& pb, Rows db,
-                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out) {
+                 const std::uint32_t* vb, const std::uint32_t* zb, Overlap& out, std::uint16_t* next) {
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   const Vec2 o = a[0];
   const double size = std::min(std::max(pa.hi_x - pa.lo_x, pa.hi_y - pa.lo_y),
@@ -557,6 +581,8 @@ bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa
   const int chains = bitcount(starts);
   Vec2 s_sum{}, first_s, first_e;
   int first_is = -1, prev_ie = -1;
+  int first_k = -1, first_ke = -1;  // b's edges of the first chain's start and end crossings
+  bool proper = true;               // both crossings of the edges' interiors (the hint's kind)
   int k = std::countr_zero(starts);
   for (int c = 0; c < chains; ++c) {
     // Start crossing of the chain at piece k.
@@ -573,6 +599,8 @@ bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa
     }
     if (c == 0) {
       first_is = is;
+      first_k = k;
+      proper = !((at_start >> k) & 1u);
     } else {
       // a's vertices from the previous end crossing (on edge prev_ie) to this start.
       for (int v = prev_ie; v != is;) {
@@ -606,6 +634,8 @@ bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa
     if (c == 0) {
       first_s = ps;
       first_e = pe;
+      first_ke = k;
+      proper = proper && !((at_end >> k) & 1u);
     }
     prev_ie = ie;
     // Next chain start after piece k (cyclically).
@@ -633,6 +663,12 @@ bool chains_core(std::span<const Vec2> a, std::span<const Vec2> b, const Soa& pa
   if (area > box * (1.0 + 1e-12)) return intersect_robust(a, b, out);
   const double inv = 1.0 / (3.0 * a2);  // one division for both centroid components
   finish(a, b, area, o + Vec2{cx * inv, cy * inv}, s_sum, 2 * chains, o + first_s, o + first_e, out);
+  if (next && chains == 1 && proper) {
+    // The entering crossing is the start (b's edge first_k through a's edge first_is), the
+    // leaving one the end (first_ke, prev_ie). Longer chains could not certify.
+    const int lb = (first_ke - first_k + m) % m, la = (first_is - prev_ie + n) % n;
+    if (lb <= 2 && la <= 2) *next = wide_hint(first_k, first_is, lb, la);
+  }
   return true;
 }
 
@@ -947,6 +983,21 @@ inline G3 chain_sum(const Soa& p, int n, int from, int to) {
   return chain_sum_masked(p, n, pos, neg);
 }
 
+// chain_sum of a chain that weights at most one edge (from == to: edge `from`, -1; `to`
+// two on: edge from + 1, +1; next to it: none), for polygons of any vertex count up to N.
+// chain_sum's tree adds +0 to a lone term (and to +0), and term + 0 is that sum bit for bit,
+// so for such chains the two agree exactly (chain1_8 of overlap_batch.cpp is the same).
+inline G3 chain_sum_short(const Soa& p, int n, int from, int to) {
+  const int f1 = (from + 1 == n) ? 0 : from + 1;
+  const bool neg = from == to, pos = !neg && to == ((f1 + 1 == n) ? 0 : f1 + 1);
+  if (!neg && !pos) return {};
+  const int i = neg ? from : f1;
+  const double c = p.x[i] * p.ey[i] - p.y[i] * p.ex[i];
+  const double mx = ((p.x[i] + p.x[i]) + p.ex[i]) * c, my = ((p.y[i] + p.y[i]) + p.ey[i]) * c;
+  if (neg) return {(0.0 - c) + 0.0, (0.0 - mx) + 0.0, (0.0 - my) + 0.0};
+  return {c + 0.0, mx + 0.0, my + 0.0};
+}
+
 // The end of the two- and many-crossing paths: the Green sums of the overlap boundary's
 // six parts (the pieces at the entering crossings on b, b's chains, the pieces at the
 // leaving crossings on b, on a, a's chains, the pieces at the entering crossings on a)
@@ -1091,15 +1142,16 @@ inline double side_of_a(const Soa& pb, int k, double px, double py) {
   return pb.ex[k] * (py - pb.y[k]) - pb.ey[k] * (px - pb.x[k]);
 }
 
-// The two-crossing overlap from the crossings of bits qe (entering: b's edge k1 through
-// a's edge i1) and ql (leaving), whose side values on b's edges are d1, d1n (b_k1, b_l1
-// w.r.t. a's edge line i1) and d2, d2n. Returns as assemble; sets `next` to the crossings'
-// hint where it finds the overlap.
-int two_crossings_from(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb,
-                       int qe, int ql, double d1, double d1n, double d2, double d2n, std::uint16_t& next,
+// The two-crossing overlap from the crossings (k1, i1) (entering: b's edge k1 through
+// a's edge i1) and (k2, i2) (leaving), whose side values on b's edges are d1, d1n (b_k1,
+// b_l1 w.r.t. a's edge line i1) and d2, d2n. Returns as assemble; sets `next` to the
+// crossings' hint where it finds the overlap. A wide pair (not fits_overlap_lanes) comes
+// here from the walk only, whose chains weight at most one edge each (chain_sum_short).
+int two_crossings_from(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa, const Soa& pb, int k1,
+                       int i1, int k2, int i2, double d1, double d1n, double d2, double d2n, std::uint16_t& next,
                        Overlap& out) {
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
-  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
+  const bool wide = !fits_overlap_lanes(static_cast<std::size_t>(n), static_cast<std::size_t>(m));
   // Crossing points on b's edges (same formula as the general path).
   const int l1 = (k1 + 1 == m) ? 0 : k1 + 1;
   const double t1 = d1 / (d1 - d1n);
@@ -1112,14 +1164,14 @@ int two_crossings_from(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o,
   // store inside a vector just stored would defeat store-to-load forwarding.)
   const int j2 = (i2 + 1 == n) ? 0 : i2 + 1;
   const G3 g1 = piece(p1x, p1y, pb.x[l1], pb.y[l1]);
-  const G3 gb = chain_sum(pb, m, k1, k2);
+  const G3 gb = wide ? chain_sum_short(pb, m, k1, k2) : chain_sum(pb, m, k1, k2);
   const G3 g2 = piece(pb.x[k2], pb.y[k2], p2x, p2y);
   const G3 g3 = piece(p2x, p2y, pa.x[j2], pa.y[j2]);
-  const G3 ga = chain_sum(pa, n, i2, i1);
+  const G3 ga = wide ? chain_sum_short(pa, n, i2, i1) : chain_sum(pa, n, i2, i1);
   const G3 g4 = piece(pa.x[i1], pa.y[i1], p1x, p1y);
   const Vec2 p1{p1x, p1y}, p2{p2x, p2y};
   const int r = assemble(a, b, o, pa, pb, {g1, gb, g2, g3, ga, g4}, p2 - p1, 2, o + p1, o + p2, out);
-  if (r == 1) next = static_cast<std::uint16_t>(kOverlapHintValid | qe | ql << 6);
+  if (r == 1) next = wide ? wide_hint(k1, i1, (k2 - k1 + m) % m, (i1 - i2 + n) % n) : narrow_hint(k1, i1, k2, i2);
   return r;
 }
 
@@ -1137,9 +1189,17 @@ int walk(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa
   if (!(pa.lo_x > -kTame && pa.hi_x < kTame && pa.lo_y > -kTame && pa.hi_y < kTame && pb.lo_x > -kTame &&
         pb.hi_x < kTame && pb.lo_y > -kTame && pb.hi_y < kTame))
     return -2;
-  const int qe = hint & 63, ql = (hint >> 6) & 63;
-  const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
-  if (k1 >= m || k2 >= m || i1 >= n || i2 >= n) return -2;
+  int k1, i1, k2, i2;
+  if (fits_overlap_lanes(static_cast<std::size_t>(n), static_cast<std::size_t>(m))) {
+    k1 = (hint >> 3) & 7, i1 = hint & 7, k2 = (hint >> 9) & 7, i2 = (hint >> 6) & 7;
+    if (k1 >= m || k2 >= m || i1 >= n || i2 >= n) return -2;
+  } else {  // a wide pair's hint (lb, la of 3 cannot certify)
+    k1 = hint & 15, i1 = (hint >> 4) & 15;
+    const int lb = (hint >> 8) & 3, la = (hint >> 10) & 3;
+    if (k1 >= m || i1 >= n || lb > 2 || la > 2) return -2;
+    k2 = (k1 + lb >= m) ? k1 + lb - m : k1 + lb;
+    i2 = (i1 - la < 0) ? i1 - la + n : i1 - la;
+  }
   const auto nxt = [](int v, int cnt) { return v + 1 == cnt ? 0 : v + 1; };
   const int l1 = nxt(k1, m), l2 = nxt(k2, m), j1 = nxt(i1, n), j2 = nxt(i2, n);
   const double d1 = side_of_b(pa, i1, pb.x[k1], pb.y[k1]), d1n = side_of_b(pa, i1, pb.x[l1], pb.y[l1]);
@@ -1162,7 +1222,7 @@ int walk(std::span<const Vec2> a, std::span<const Vec2> b, Vec2 o, const Soa& pa
   };
   if (lb > 0 && !(b_inside(l1) && b_inside(k2))) return -2;
   if (la > 0 && !(a_inside(j2) && a_inside(i1))) return -2;
-  return two_crossings_from(a, b, o, pa, pb, qe, ql, d1, d1n, d2, d2n, next, out);
+  return two_crossings_from(a, b, o, pa, pb, k1, i1, k2, i2, d1, d1n, d2, d2n, next, out);
 }
 
 // Returns 1 (overlap, out filled), 0 (no overlap) or -1 (not the two-crossing case); sets
@@ -1227,7 +1287,7 @@ int two_crossings(std::span<const Vec2> a, std::span<const Vec2> b, Overlap& out
   const int k1 = qe >> 3, i1 = qe & 7, k2 = ql >> 3, i2 = ql & 7;
   const unsigned ok = (e0 ^ e1) & ~(pm.na[k1] >> i1) & (pm.na[k2] >> i2) & 1u;
   if (!ok) return general();
-  return two_crossings_from(a, b, o, pa, pb, qe, ql, pm.db[k1][i1], pm.db[(k1 + 1 == m) ? 0 : k1 + 1][i1],
+  return two_crossings_from(a, b, o, pa, pb, k1, i1, k2, i2, pm.db[k1][i1], pm.db[(k1 + 1 == m) ? 0 : k1 + 1][i1],
                             pm.db[k2][i2], pm.db[(k2 + 1 == m) ? 0 : k2 + 1][i2], next, out);
 }
 
@@ -1239,6 +1299,8 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
   next = 0;
   const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
   if (n < 3 || m < 3 || n > N || m > N) return false;
+  if (!fits_overlap_lanes(static_cast<std::size_t>(n), static_cast<std::size_t>(m)))
+    return intersect_chains(a, b, out, hint, has_wide_hints(a.size(), b.size()) ? &next : nullptr);
   const int r = two_crossings(a, b, out, hint, next);
   if (r >= 0) return r == 1;
   return intersect_chains(a, b, out);  // (next is still 0: only two crossings set it)

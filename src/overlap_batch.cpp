@@ -19,7 +19,7 @@
 // (ax[i], ay[i]), filled by transposing the eight pairs' vertex arrays (8x8 blocks of
 // doubles), not by gathers. The side matrices are reduced to their sign bits as they are
 // formed; the few vertices and side values a lane needs later (at its crossings) are
-// picked from the vertex registers by per-lane indices with trees of blends (select8)
+// picked from the vertex registers by per-lane indices with trees of blends (select_row)
 // and the side values formed again, not gathered from stored matrices.
 #include "polydem/overlap.hpp"
 
@@ -66,12 +66,23 @@ static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 &
               offsetof(Overlap, crossings) == 80 && sizeof(int) == 4 && offsetof(Overlap, depth) == 88 &&
               offsetof(Overlap, chord) == 96 && sizeof(Overlap) == 112 && sizeof(Vec2) == 16);
 
-struct Poly8 {
-  __m512d x[kVerts], y[kVerts], ex[kVerts], ey[kVerts];  // relative to the pair's origin
-  __mmask8 has[kVerts];                                   // lanes whose polygon has vertex i
-  __mmask8 nan;                                           // lanes with a NaN coordinate
+// V vertex registers per polygon: V = kVerts for the pairs that fit the lanes, kWideVerts
+// for the wide pairs (has_wide_hints), which take only the walk (batch_wide).
+// The wide polygons' rows past the lanes' largest vertex count (rounded up to four) are
+// not formed: their loops run to `rows` (V for the narrow lanes, a constant there).
+template <int V>
+struct PolyV {
+  __m512d x[V], y[V], ex[V], ey[V];  // relative to the pair's origin
+  __mmask8 has[V];                   // lanes whose polygon has vertex i
+  __mmask8 nan;                      // lanes with a NaN coordinate
   __m512d lo_x, hi_x, lo_y, hi_y;
+  int rows = V;  // rows formed (x, y past them: copies of row 0)
 };
+
+constexpr int kWideVerts = static_cast<int>(kWideHintMaxVertices);
+static_assert(kWideVerts == 2 * kVerts, "a wide polygon's vertices are two registers' lanes (select_row)");
+using Poly8 = PolyV<kVerts>;
+using PolyW = PolyV<kWideVerts>;
 
 // One polygon per lane, its coordinates as loaded, transposed: lo[2i] = x of vertex i,
 // lo[2i+1] = y (i < 4), hi the same for vertices 4..7. (Polygon a's lo[0], lo[1] are the
@@ -90,6 +101,22 @@ POLYDEM_BATCH_TARGET void raw8(const double* const* src, const std::int64_t* cou
   }
   simd::transpose8(r.lo);
   simd::transpose8(r.hi);
+}
+// raw8 for the wide polygons, in blocks of four vertices (blk[b] as lo for vertices
+// 4b..4b+3) up to `rows`, without branches (the wide lanes' counts vary lane by lane, and
+// mispredicted branches took a fifth of the pass): a block past a polygon loads nothing
+// (mask 0) from its last block's address.
+struct RawW {
+  __m512d blk[kWideVerts / 4][8];
+};
+POLYDEM_BATCH_TARGET void raw_wide(const double* const* src, const std::int64_t* count, int rows, RawW& r) {
+  static constexpr std::uint8_t kDoubles[5] = {0x00, 0x03, 0x0f, 0x3f, 0xff};
+  for (int l = 0; l < kLanes; ++l) {
+    const int k = static_cast<int>(count[l]);
+    for (int b = 0; b < rows / 4; ++b)
+      r.blk[b][l] = _mm512_maskz_loadu_pd(kDoubles[std::clamp(k - 4 * b, 0, 4)], src[l] + 8 * std::min(b, (k - 1) / 4));
+  }
+  for (int b = 0; b < rows / 4; ++b) simd::transpose8(r.blk[b]);
 }
 
 // Vertices of one polygon per lane, shifted to the lane's origin (ox, oy), edge vectors
@@ -133,6 +160,44 @@ POLYDEM_BATCH_TARGET void load8(const Raw8& r, __m512i cnt, __m512d ox, __m512d 
     p.lo_y = _mm512_min_pd(p.lo_y, p.y[i]);
     p.hi_y = _mm512_max_pd(p.hi_y, p.y[i]);
   }
+}
+
+// load8 for the wide polygons (batch_wide), over their `rows` in loops kept rolled: their
+// rows live in memory anyway (sixteen of four vectors do not fit the registers), and
+// unrolled they cost more in instructions than the walk's arithmetic. Lanes past a
+// polygon's count are masked (has) instead of filled with vertex 0: inside and the box
+// skip them. The box takes the vertices in load()'s order, so it has its bits.
+POLYDEM_BATCH_TARGET void load_wide(const RawW& r, __m512i cnt, __m512d ox, __m512d oy, PolyW& p) {
+  const int rows = p.rows;
+  const __m512d x0 = _mm512_sub_pd(r.blk[0][0], ox), y0 = _mm512_sub_pd(r.blk[0][1], oy);
+  p.x[0] = x0;
+  p.y[0] = y0;
+  __mmask8 nan = _mm512_cmp_pd_mask(x0, y0, _CMP_UNORD_Q);
+  __m512d lo_x = x0, hi_x = x0, lo_y = y0, hi_y = y0, px = x0, py = y0;
+  // Row i, and the edge from row i - 1 to it (to vertex 0 in the lanes past their count).
+#pragma GCC unroll 1
+  for (int i = 1; i < rows; ++i) {
+    const __m512d x = _mm512_sub_pd(r.blk[i / 4][2 * (i % 4)], ox);
+    const __m512d y = _mm512_sub_pd(r.blk[i / 4][2 * (i % 4) + 1], oy);
+    const __mmask8 has = _mm512_cmpgt_epi64_mask(cnt, _mm512_set1_epi64(i));
+    p.x[i] = x;
+    p.y[i] = y;
+    p.has[i] = has;
+    nan |= _mm512_mask_cmp_pd_mask(has, x, y, _CMP_UNORD_Q);
+    p.ex[i - 1] = _mm512_sub_pd(_mm512_mask_blend_pd(has, x0, x), px);
+    p.ey[i - 1] = _mm512_sub_pd(_mm512_mask_blend_pd(has, y0, y), py);
+    lo_x = _mm512_mask_min_pd(lo_x, has, lo_x, x);
+    hi_x = _mm512_mask_max_pd(hi_x, has, hi_x, x);
+    lo_y = _mm512_mask_min_pd(lo_y, has, lo_y, y);
+    hi_y = _mm512_mask_max_pd(hi_y, has, hi_y, y);
+    px = x;
+    py = y;
+  }
+  p.ex[rows - 1] = _mm512_sub_pd(x0, px);
+  p.ey[rows - 1] = _mm512_sub_pd(y0, py);
+  p.has[0] = 0xff;
+  p.nan = nan;
+  p.lo_x = lo_x, p.hi_x = hi_x, p.lo_y = lo_y, p.hi_y = hi_y;
 }
 
 struct G3v {
@@ -307,6 +372,19 @@ POLYDEM_BATCH_TARGET __m512d select8(const __m512d* r, Sel s) {
   const __m512d r45 = _mm512_mask_blend_pd(s.b0, r[4], r[5]), r67 = _mm512_mask_blend_pd(s.b0, r[6], r[7]);
   return _mm512_mask_blend_pd(s.b2, _mm512_mask_blend_pd(s.b1, r01, r23), _mm512_mask_blend_pd(s.b1, r45, r67));
 }
+// Row k[lane] of the V rows: select8's blends for the narrow rows (registers); for the wide
+// ones, which are in memory, one gather (double l of row k is at 8 k + l; a lane's k past
+// the rows, in a lane not tried, reads a row in range).
+template <int V>
+POLYDEM_BATCH_TARGET __m512d select_row(const __m512d* r, __m512i k, Sel s) {
+  if constexpr (V == kVerts) {
+    return select8(r, s);
+  } else {
+    const __m512i row = _mm512_and_si512(k, _mm512_set1_epi64(V - 1));
+    const __m512i at = _mm512_add_epi64(_mm512_slli_epi64(row, 3), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
+    return _mm512_i64gather_pd(at, reinterpret_cast<const double*>(r), 8);
+  }
+}
 
 // The crossing of bit q = 8k + i of the crossing matrix, in the lanes of `live`: on b's
 // edge k from b_k to b_l, through a's edge i, at P = b_k + t e_k with
@@ -321,7 +399,7 @@ struct Crossing {
   __m512d ax, ay, ajx, ajy, aex, aey;  // a_i, a_j, e_i
   // The side matrices' entries of the crossing (side_matrix8's bits): b_k and b_l with
   // respect to a's edge line i (db, dbn), a_i and a_j with respect to b's edge line k
-  // (da, dan). Only certify8 reads them; elsewhere the compiler drops them.
+  // (da, dan). Only certify reads them; elsewhere the compiler drops them.
   __m512d db, dbn, da, dan;
 };
 // The crossing point and its pieces from c's vertices and side values, divided only in
@@ -335,16 +413,20 @@ POLYDEM_BATCH_TARGET void crossing_point8(Crossing& c, __mmask8 live) {
   c.leave_b = piece8(c.bx, c.by, c.px, c.py);
   c.leave_a = piece8(c.px, c.py, c.ajx, c.ajy);
 }
-// The crossing's vertices and side values (no point yet).
-POLYDEM_BATCH_TARGET Crossing crossing_sides8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __m512i q) {
+// The crossing's vertices and side values (no point yet): b's edge k through a's edge i.
+template <int V>
+POLYDEM_BATCH_TARGET Crossing crossing_sides(const PolyV<V>& A, const PolyV<V>& B, __m512i n, __m512i m, __m512i k,
+                                             __m512i i) {
   Crossing c;
-  c.k = _mm512_srli_epi64(q, 3);
-  c.i = _mm512_and_si512(q, _mm512_set1_epi64(7));
+  c.k = k;
+  c.i = i;
   const __m512i l = next_index(c.k, m), j = next_index(c.i, n);
   const Sel sk = sel_of(c.k), sl = sel_of(l), si = sel_of(c.i), sj = sel_of(j);
-  const __m512d bx = select8(B.x, sk), by = select8(B.y, sk), blx = select8(B.x, sl), bly = select8(B.y, sl);
-  const __m512d ax = select8(A.x, si), ay = select8(A.y, si), ajx = select8(A.x, sj), ajy = select8(A.y, sj);
-  // The edge vectors as load8 formed them (e_k = v_l - v_k of the same values): two
+  const __m512d bx = select_row<V>(B.x, c.k, sk), by = select_row<V>(B.y, c.k, sk);
+  const __m512d blx = select_row<V>(B.x, l, sl), bly = select_row<V>(B.y, l, sl);
+  const __m512d ax = select_row<V>(A.x, c.i, si), ay = select_row<V>(A.y, c.i, si);
+  const __m512d ajx = select_row<V>(A.x, j, sj), ajy = select_row<V>(A.y, j, sj);
+  // The edge vectors as load8 and load_wide formed them (e_k = v_l - v_k of the same values): two
   // subtractions instead of two more blend trees.
   const __m512d bex = _mm512_sub_pd(blx, bx), bey = _mm512_sub_pd(bly, by);
   const __m512d aex = _mm512_sub_pd(ajx, ax), aey = _mm512_sub_pd(ajy, ay);
@@ -360,6 +442,10 @@ POLYDEM_BATCH_TARGET Crossing crossing_sides8(const Poly8& A, const Poly8& B, __
   c.da = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ay, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ax, bx)));
   c.dan = _mm512_sub_pd(_mm512_mul_pd(bex, _mm512_sub_pd(ajy, by)), _mm512_mul_pd(bey, _mm512_sub_pd(ajx, bx)));
   return c;
+}
+// Of bit q = 8k + i of the crossing matrix.
+POLYDEM_BATCH_TARGET Crossing crossing_sides8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __m512i q) {
+  return crossing_sides<kVerts>(A, B, n, m, _mm512_srli_epi64(q, 3), _mm512_and_si512(q, _mm512_set1_epi64(7)));
 }
 POLYDEM_BATCH_TARGET Crossing crossing8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 live,
                                         __m512i q) {
@@ -382,7 +468,7 @@ POLYDEM_BATCH_TARGET __mmask8 chain1_fits8(__m512i cnt, __m512i from, __m512i to
 }
 // chain8 of the chain from `from` to `to` where chain1_fits8 holds: in the lanes where
 // from == to, edge `from` (its vertex v, edge vector e) with weight -1; where to is two on,
-// edge from + 1, from vertex u to vertex w (e = w - u, as load8 forms it), with +1.
+// edge from + 1, from vertex u to vertex w (e = w - u, as load8 and load_wide form it), with +1.
 POLYDEM_BATCH_TARGET G3v chain1_8(__m512i cnt, __m512i from, __m512i to, __m512d vx, __m512d vy, __m512d evx,
                                   __m512d evy, __m512d ux, __m512d uy, __m512d wx, __m512d wy) {
   const __m512d z = _mm512_setzero_pd();
@@ -406,47 +492,63 @@ POLYDEM_BATCH_TARGET __m512i cyclic8(__m512i to, __m512i from, __m512i cnt) {
   return _mm512_mask_add_epi64(d, _mm512_cmplt_epi64_mask(d, _mm512_setzero_si512()), d, cnt);
 }
 
-// The lanes of `on` where vertex (px, py) lies strictly inside every edge line of Q (all
-// eight: a lane with fewer vertices repeats vertex 0 and edge 0 past its count, load8, so
-// its entries there repeat edge 0's and need no mask), with side_matrix8's entries: vb if
-// the vertex is b's, va if it is a's. (No NaN: the lanes are tame.)
+// The lanes of `on` where vertex (px, py) lies strictly inside every edge line of Q, with
+// side_matrix8's entries: vb if the vertex is b's, va if it is a's. Over all eight rows for
+// the narrow lanes (a lane with fewer vertices repeats vertex 0 and edge 0 past its count,
+// load8, so its entries there repeat edge 0's and need no mask); over the formed rows,
+// masked by the lanes' counts, for the wide ones (load_wide). The least entry is exact in
+// any order. (No NaN: the lanes are tame.)
 template <bool kPIsB>
-POLYDEM_BATCH_TARGET __mmask8 inside8(const Poly8& Q, __m512d px, __m512d py, __mmask8 on) {
-  __m512d least[2];
-  for (int e = 0; e < kVerts; ++e) {
-    const __m512d dx = kPIsB ? _mm512_sub_pd(Q.x[e], px) : _mm512_sub_pd(px, Q.x[e]);
-    const __m512d dy = kPIsB ? _mm512_sub_pd(Q.y[e], py) : _mm512_sub_pd(py, Q.y[e]);
-    const __m512d side = kPIsB ? _mm512_sub_pd(_mm512_mul_pd(Q.ey[e], dx), _mm512_mul_pd(Q.ex[e], dy))
-                               : _mm512_sub_pd(_mm512_mul_pd(Q.ex[e], dy), _mm512_mul_pd(Q.ey[e], dx));
-    least[e & 1] = e < 2 ? side : _mm512_min_pd(least[e & 1], side);
+POLYDEM_BATCH_TARGET __m512d side_entry(__m512d qx, __m512d qy, __m512d qex, __m512d qey, __m512d px, __m512d py) {
+  const __m512d dx = kPIsB ? _mm512_sub_pd(qx, px) : _mm512_sub_pd(px, qx);
+  const __m512d dy = kPIsB ? _mm512_sub_pd(qy, py) : _mm512_sub_pd(py, qy);
+  return kPIsB ? _mm512_sub_pd(_mm512_mul_pd(qey, dx), _mm512_mul_pd(qex, dy))
+               : _mm512_sub_pd(_mm512_mul_pd(qex, dy), _mm512_mul_pd(qey, dx));
+}
+template <bool kPIsB, int V>
+POLYDEM_BATCH_TARGET __mmask8 inside(const PolyV<V>& Q, __m512d px, __m512d py, __mmask8 on) {
+  const __m512d z = _mm512_setzero_pd();
+  if constexpr (V == kVerts) {
+    __m512d least[2];
+    for (int e = 0; e < kVerts; ++e) {
+      const __m512d side = side_entry<kPIsB>(Q.x[e], Q.y[e], Q.ex[e], Q.ey[e], px, py);
+      least[e & 1] = e < 2 ? side : _mm512_min_pd(least[e & 1], side);
+    }
+    return _mm512_mask_cmp_pd_mask(on, _mm512_min_pd(least[0], least[1]), z, _CMP_GT_OQ);
+  } else {
+    __m512d least = side_entry<kPIsB>(Q.x[0], Q.y[0], Q.ex[0], Q.ey[0], px, py);
+#pragma GCC unroll 1
+    for (int e = 1; e < Q.rows; ++e)
+      least = _mm512_mask_min_pd(least, Q.has[e], least, side_entry<kPIsB>(Q.x[e], Q.y[e], Q.ex[e], Q.ey[e], px, py));
+    return _mm512_mask_cmp_pd_mask(on, least, z, _CMP_GT_OQ);
   }
-  return _mm512_mask_cmp_pd_mask(on, _mm512_min_pd(least[0], least[1]), _mm512_setzero_pd(), _CMP_GT_OQ);
 }
 
 // The walk from the last step's crossings (docs/geometry.md, "The last step's crossings").
-// In the lanes of `try_`, hint h = kOverlapHintValid | qe | ql << 6 names the entering crossing
-// qe = 8 k1 + i1 (b's edge k1 through a's edge i1) and the leaving one ql = 8 k2 + i2 of
-// the pair's previous step. Returns the lanes where they certify: both crossings with
+// In the lanes of `try_`, the pair's hint names the entering crossing (k1, i1) (b's edge
+// k1 through a's edge i1) and the leaving one (k2, i2) of the pair's previous step.
+// Returns the lanes where they certify: both crossings with
 // strict signs (the entries two_crossings' check reads), chains of at most two vertices,
 // b's vertices k1 + 1 .. k2 strictly inside every edge line of a and a's vertices
 // i2 + 1 .. i1 strictly inside every edge line of b. Then the overlap's boundary is P1,
 // b[k1+1..k2], P2, a[i2+1..i1]: each of its arcs lies in both polygons, so the closed
 // curve lies on the boundary of the convex intersection, and a closed curve on a closed
 // convex curve is all of it. c1, c2 are the two crossings (crossing8, lanes of try_).
-POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, __mmask8 try_,
-                                       __m512i qe, __m512i ql, Crossing& c1, Crossing& c2) {
+template <int V>
+POLYDEM_BATCH_TARGET __mmask8 certify(const PolyV<V>& A, const PolyV<V>& B, __m512i n, __m512i m, __mmask8 try_,
+                                      __m512i k1, __m512i i1, __m512i k2, __m512i i2, Crossing& c1, Crossing& c2) {
   const __m512d z = _mm512_setzero_pd();
   // The chains: b's of (k2 - k1) mod m vertices from k1 + 1, a's of (i1 - i2) mod n from
   // i2 + 1; at most two each (decided first: deep overlaps need no crossing formed).
-  const __m512i seven = _mm512_set1_epi64(7), two = _mm512_set1_epi64(2), zero = _mm512_setzero_si512();
-  const __m512i lb = cyclic8(_mm512_srli_epi64(ql, 3), _mm512_srli_epi64(qe, 3), m);
-  const __m512i la = cyclic8(_mm512_and_si512(qe, seven), _mm512_and_si512(ql, seven), n);
+  const __m512i two = _mm512_set1_epi64(2), zero = _mm512_setzero_si512();
+  const __m512i lb = cyclic8(k2, k1, m);
+  const __m512i la = cyclic8(i1, i2, n);
   try_ &= _mm512_cmple_epi64_mask(lb, two) & _mm512_cmple_epi64_mask(la, two);
   if (try_ == 0) return 0;
   // (No division yet: a lane without the crossings' signs may have db == dbn, and the
   // scalar walk divides only after its checks.)
-  c1 = crossing_sides8(A, B, n, m, qe);
-  c2 = crossing_sides8(A, B, n, m, ql);
+  c1 = crossing_sides<V>(A, B, n, m, k1, i1);
+  c2 = crossing_sides<V>(A, B, n, m, k2, i2);
   // Entering: b_k1 outside a's edge line i1, b_l1 inside it; a_i1 inside b's edge line
   // k1, a_j1 outside it. Leaving: the other way round.
   __mmask8 ok = try_ & _mm512_cmp_pd_mask(c1.db, z, _CMP_LT_OQ) & _mm512_cmp_pd_mask(c1.dbn, z, _CMP_GT_OQ) &
@@ -459,9 +561,9 @@ POLYDEM_BATCH_TARGET __mmask8 certify8(const Poly8& A, const Poly8& B, __m512i n
   // The chains' vertices: b_l of c1 and b_k of c2, a_j of c2 and a_i of c1 (one vertex
   // twice where a chain has one).
   const __mmask8 hb = _mm512_cmpgt_epi64_mask(lb, zero), ha = _mm512_cmpgt_epi64_mask(la, zero);
-  const __mmask8 bad = static_cast<__mmask8>(
-      (hb & ~(inside8<true>(A, c1.blx, c1.bly, ok) & inside8<true>(A, c2.bx, c2.by, ok))) |
-      (ha & ~(inside8<false>(B, c2.ajx, c2.ajy, ok) & inside8<false>(B, c1.ax, c1.ay, ok))));
+  const __mmask8 bad =
+      static_cast<__mmask8>((hb & ~(inside<true>(A, c1.blx, c1.bly, ok) & inside<true>(A, c2.bx, c2.by, ok))) |
+                            (ha & ~(inside<false>(B, c2.ajx, c2.ajy, ok) & inside<false>(B, c1.ax, c1.ay, ok))));
   return static_cast<__mmask8>(ok & ~bad);
 }
 
@@ -511,10 +613,88 @@ POLYDEM_SIDE_MATRIX8(side_matrix8_vbmi2, "avx512f,avx512cd,avx512bw,avx512vbmi2"
 #undef POLYDEM_SHIFT_IN_F
 #undef POLYDEM_SHIFT_IN_VBMI2
 
-__attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsigned finish8(const Poly8& A, const Poly8& B, __m512i n, __m512i m, int nmax, int mmax, __m512d ox, __m512d oy,
-                 Overlap* const* out, bool* const* hit, std::uint16_t* const* hint_out, __mmask8 live,
-                 __mmask8 general, __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1, const Crossing* pre2,
-                 const Many& mc);
+template <int V>
+POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B, __m512i n, __m512i m, int nmax,
+                                           int mmax, __m512d ox, __m512d oy, Overlap* const* out, bool* const* hit,
+                                           std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
+                                           __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1,
+                                           const Crossing* pre2, const Many& mc);
+
+// The eight pairs' vertex counts (also as vectors, and their largest) and vertex arrays.
+struct LaneInputs {
+  std::int64_t na[kLanes], nb[kLanes];
+  const double* pa[kLanes];
+  const double* pb[kLanes];
+  __m512i n, m;
+  int nmax = 0, mmax = 0;
+};
+POLYDEM_BATCH_TARGET void lane_inputs(const OverlapQuery* const* q, LaneInputs& in) {
+  for (int l = 0; l < kLanes; ++l) {
+    in.na[l] = static_cast<std::int64_t>(q[l]->a.size());
+    in.nb[l] = static_cast<std::int64_t>(q[l]->b.size());
+    in.pa[l] = &q[l]->a[0].x;
+    in.pb[l] = &q[l]->b[0].x;
+  }
+  // (Formed in registers: a vector load of the scalar stores just made would wait for
+  // them to reach the cache, as no store forwards to a load wider than itself.)
+  const std::int64_t* na = in.na;
+  const std::int64_t* nb = in.nb;
+  in.n = _mm512_set_epi64(na[7], na[6], na[5], na[4], na[3], na[2], na[1], na[0]);
+  in.m = _mm512_set_epi64(nb[7], nb[6], nb[5], nb[4], nb[3], nb[2], nb[1], nb[0]);
+  for (int l = 0; l < kLanes; ++l) {
+    in.nmax = std::max(in.nmax, static_cast<int>(na[l]));
+    in.mmax = std::max(in.mmax, static_cast<int>(nb[l]));
+  }
+}
+
+// The eight wide pairs' polygons in the lanes (batch8 forms its own the same way): vertex
+// counts n, m (the largest nmax, mmax), the local origin o = a[0] of each pair
+// (overlap.cpp: for round-off), and the polygons.
+struct LanesW {
+  __m512i n, m;
+  int nmax = 0, mmax = 0;
+  __m512d ox, oy;
+  PolyW A, B;
+};
+POLYDEM_BATCH_TARGET void fill_wide(const OverlapQuery* const* q, LanesW& L) {
+  LaneInputs in;
+  lane_inputs(q, in);
+  L.n = in.n;
+  L.m = in.m;
+  L.nmax = in.nmax;
+  L.mmax = in.mmax;
+  // (The rows up to the largest count, rounded up to four.)
+  const int rows = (std::max(L.nmax, L.mmax) + 3) / 4 * 4;
+  L.A.rows = L.B.rows = rows;
+  RawW ra, rb;
+  raw_wide(in.pa, in.na, rows, ra);
+  raw_wide(in.pb, in.nb, rows, rb);
+  L.ox = ra.blk[0][0];
+  L.oy = ra.blk[0][1];
+  load_wide(ra, L.n, L.ox, L.oy, L.A);
+  load_wide(rb, L.m, L.ox, L.oy, L.B);
+}
+
+// The lanes with a NaN coordinate (`odd`: intersect_convex decides them whole), the lanes
+// whose coordinates keep every product finite (`tame`, kTameCoordinate) and those whose
+// bounding boxes are apart (decided before anything else, as in two_crossings).
+struct Screen {
+  __mmask8 odd, tame, boxes_apart;
+};
+template <int V>
+POLYDEM_BATCH_TARGET Screen screen_lanes(const PolyV<V>& A, const PolyV<V>& B) {
+  const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate),
+                nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
+  Screen s;
+  s.odd = A.nan | B.nan;
+  s.tame = _mm512_cmp_pd_mask(A.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_x, big, _CMP_LT_OQ) &
+           _mm512_cmp_pd_mask(A.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_y, big, _CMP_LT_OQ) &
+           _mm512_cmp_pd_mask(B.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_x, big, _CMP_LT_OQ) &
+           _mm512_cmp_pd_mask(B.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_y, big, _CMP_LT_OQ);
+  s.boxes_apart = _mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
+                  _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ);
+  return s;
+}
 
 // Eight pairs (all with 3..8 vertices). Writes *out[l], *hit[l] of the lanes it settles
 // (straight into the caller's arrays) and returns the mask of the lanes left to
@@ -522,51 +702,29 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
 __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* const* q, Overlap* const* out,
                                                                      bool* const* hit, const std::uint16_t* hint_in,
                                                                      std::uint16_t* const* hint_out) {
-  std::int64_t na[kLanes], nb[kLanes];
-  const double* pa[kLanes];
-  const double* pb[kLanes];
-  for (int l = 0; l < kLanes; ++l) {
-    na[l] = static_cast<std::int64_t>(q[l]->a.size());
-    nb[l] = static_cast<std::int64_t>(q[l]->b.size());
-    pa[l] = &q[l]->a[0].x;
-    pb[l] = &q[l]->b[0].x;
-  }
-  // (Formed in registers: a vector load of the scalar stores just made would wait for
-  // them to reach the cache, as no store forwards to a load wider than itself.)
-  const __m512i n = _mm512_set_epi64(na[7], na[6], na[5], na[4], na[3], na[2], na[1], na[0]);
-  const __m512i m = _mm512_set_epi64(nb[7], nb[6], nb[5], nb[4], nb[3], nb[2], nb[1], nb[0]);
-  int nmax = 0, mmax = 0;
-  for (int l = 0; l < kLanes; ++l) {
-    nmax = std::max(nmax, static_cast<int>(na[l]));
-    mmax = std::max(mmax, static_cast<int>(nb[l]));
-  }
+  LaneInputs in;
+  lane_inputs(q, in);
+  const __m512i n = in.n, m = in.m;
+  const int nmax = in.nmax, mmax = in.mmax;
   Raw8 ra, rb;
-  raw8(pa, na, ra);
-  raw8(pb, nb, rb);
+  raw8(in.pa, in.na, ra);
+  raw8(in.pb, in.nb, rb);
   // Local origin o = a[0] of each pair (overlap.cpp: for round-off).
   const __m512d ox = ra.lo[0], oy = ra.lo[1];
   Poly8 A, B;
   load8(ra, n, ox, oy, A);
   load8(rb, m, ox, oy, B);
-
-  const __mmask8 odd = A.nan | B.nan;
-  const __m512d big = _mm512_set1_pd(overlap_rules::kTameCoordinate), nbig = _mm512_set1_pd(-overlap_rules::kTameCoordinate);
-  const __mmask8 tame = _mm512_cmp_pd_mask(A.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_x, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(A.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(A.hi_y, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(B.lo_x, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_x, big, _CMP_LT_OQ) &
-                        _mm512_cmp_pd_mask(B.lo_y, nbig, _CMP_GT_OQ) & _mm512_cmp_pd_mask(B.hi_y, big, _CMP_LT_OQ);
+  const Screen sc = screen_lanes(A, B);
+  const __mmask8 odd = sc.odd, tame = sc.tame, boxes_apart = sc.boxes_apart;
   const __m512i one = _mm512_set1_epi64(1);
 
-  // The lanes whose last step's crossings certify (certify8) take them, whatever the side
+  // The lanes whose last step's crossings certify (certify) take them, whatever the side
   // matrices would hold elsewhere; when every lane does, the pass forms no matrices.
   const __m512i hint = _mm512_set_epi64(hint_in[7], hint_in[6], hint_in[5], hint_in[4], hint_in[3], hint_in[2],
                                         hint_in[1], hint_in[0]);
   const __m512i hqe = _mm512_and_si512(hint, _mm512_set1_epi64(63));
   const __m512i hql = _mm512_and_si512(_mm512_srli_epi64(hint, 6), _mm512_set1_epi64(63));
-  // Boxes apart come first, as in two_crossings.
-  const __mmask8 boxes_apart =
-      _mm512_cmp_pd_mask(A.hi_x, B.lo_x, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_x, A.lo_x, _CMP_LE_OQ) |
-      _mm512_cmp_pd_mask(A.hi_y, B.lo_y, _CMP_LE_OQ) | _mm512_cmp_pd_mask(B.hi_y, A.lo_y, _CMP_LE_OQ);
+  // (Boxes apart come first, as in two_crossings.)
   const __mmask8 hinted = static_cast<__mmask8>(_mm512_test_epi64_mask(hint, _mm512_set1_epi64(kOverlapHintValid)) &
                                                 ~odd & tame & ~boxes_apart) &
                           _mm512_cmplt_epi64_mask(_mm512_srli_epi64(hqe, 3), m) &
@@ -574,10 +732,13 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
                           _mm512_cmplt_epi64_mask(_mm512_and_si512(hqe, _mm512_set1_epi64(7)), n) &
                           _mm512_cmplt_epi64_mask(_mm512_and_si512(hql, _mm512_set1_epi64(7)), n);
   Crossing w1, w2;  // (not zeroed: a 4 KiB clear per pass, which took 9 % of the kernel)
-  const __mmask8 cert = hinted ? certify8(A, B, n, m, hinted, hqe, hql, w1, w2) : __mmask8(0);
+  const __m512i seven = _mm512_set1_epi64(7);
+  const __mmask8 cert = hinted ? certify(A, B, n, m, hinted, _mm512_srli_epi64(hqe, 3), _mm512_and_si512(hqe, seven),
+                                         _mm512_srli_epi64(hql, 3), _mm512_and_si512(hql, seven), w1, w2)
+                               : __mmask8(0);
   Many mc;  // (read only in the lanes of `many`, which a walk has none of)
   if (cert == 0xff)
-    return finish8(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, cert, 0, 0, hqe, hql, &w1, &w2, mc);
+    return finish_lanes(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, cert, 0, 0, hqe, hql, &w1, &w2, mc);
 
   // Bounding boxes apart: no overlap (decided before anything else, as in two_crossings).
   // A lane with a NaN coordinate goes to intersect_convex whole, before this test.
@@ -665,8 +826,45 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
   const __mmask8 general =
       static_cast<__mmask8>(~cert & ~apart & ~separate & (zero | below_two | not_ok | mc.bad));
   const __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
-  return finish8(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, live, general, many, qe, ql, nullptr, nullptr,
-                 mc);
+  return finish_lanes(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, live, general, many, qe, ql, nullptr, nullptr,
+                      mc);
+}
+
+// Eight wide pairs (has_wide_hints), each with a hint: the walk from their last crossings
+// in sixteen-vertex lanes, as intersect_chains of overlap.cpp takes it (docs/geometry.md,
+// "Wide pairs"); the lanes where it does not certify (or the area is implausible, or the
+// chord short) are left to intersect_convex, those with boxes apart have no overlap.
+// Writes and returns as batch8.
+__attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch_wide(const OverlapQuery* const* q,
+                                                                         Overlap* const* out, bool* const* hit,
+                                                                         const std::uint16_t* hint_in,
+                                                                         std::uint16_t* const* hint_out) {
+  LanesW L;
+  fill_wide(q, L);
+  const __m512i n = L.n, m = L.m;
+  const Screen sc = screen_lanes(L.A, L.B);
+  // The wide hint (overlap.hpp): k1 | i1 << 4 | lb << 8 | la << 10, the leaving crossing at
+  // k2 = (k1 + lb) mod m, i2 = (i1 - la) mod n; lb, la of 3 cannot certify.
+  const __m512i hint =
+      _mm512_set_epi64(hint_in[7], hint_in[6], hint_in[5], hint_in[4], hint_in[3], hint_in[2], hint_in[1], hint_in[0]);
+  const __m512i low4 = _mm512_set1_epi64(15), three = _mm512_set1_epi64(3), two = _mm512_set1_epi64(2);
+  const __m512i k1 = _mm512_and_si512(hint, low4), i1 = _mm512_and_si512(_mm512_srli_epi64(hint, 4), low4);
+  const __m512i lb = _mm512_and_si512(_mm512_srli_epi64(hint, 8), three);
+  const __m512i la = _mm512_and_si512(_mm512_srli_epi64(hint, 10), three);
+  __m512i k2 = _mm512_add_epi64(k1, lb), i2 = _mm512_sub_epi64(i1, la);
+  k2 = _mm512_mask_sub_epi64(k2, _mm512_cmpge_epi64_mask(k2, m), k2, m);
+  i2 = _mm512_mask_add_epi64(i2, _mm512_cmplt_epi64_mask(i2, _mm512_setzero_si512()), i2, n);
+  const __mmask8 hinted = static_cast<__mmask8>(_mm512_test_epi64_mask(hint, _mm512_set1_epi64(kOverlapHintValid)) &
+                                                ~sc.odd & sc.tame & ~sc.boxes_apart) &
+                          _mm512_cmplt_epi64_mask(k1, m) & _mm512_cmplt_epi64_mask(i1, n) &
+                          _mm512_cmple_epi64_mask(lb, two) & _mm512_cmple_epi64_mask(la, two);
+  Crossing w1, w2;
+  const __mmask8 cert = hinted ? certify(L.A, L.B, n, m, hinted, k1, i1, k2, i2, w1, w2) : __mmask8(0);
+  const __mmask8 apart = static_cast<__mmask8>(~sc.odd & ~cert & sc.boxes_apart);
+  const __mmask8 general = static_cast<__mmask8>(~cert & ~apart);
+  Many mc;  // (not read: no lane of `many`)
+  return finish_lanes(L.A, L.B, n, m, L.nmax, L.mmax, L.ox, L.oy, out, hit, hint_out, cert, general, 0,
+                      _mm512_and_si512(hint, _mm512_set1_epi64(0x0fff)), _mm512_setzero_si512(), &w1, &w2, mc);
 }
 
 // The overlaps of the `live` lanes, whose crossings qe (entering) and ql (leaving) are
@@ -675,10 +873,27 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
 // crossings when formed already (the walk), else null. Lanes neither live nor in
 // `general` have no overlap. Returns `general` with the live lanes that need the general
 // rules after all (a short chord, an implausible area).
-__attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsigned finish8(
-    const Poly8& A, const Poly8& B, __m512i n, __m512i m, int nmax, int mmax, __m512d ox, __m512d oy,
-    Overlap* const* out, bool* const* hit, std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
-    __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1, const Crossing* pre2, const Many& mc) {
+// A crossing the caller formed (the walk's), or formed here from bit q (the wide lanes
+// always have theirs).
+template <int V>
+POLYDEM_BATCH_TARGET Crossing given_or_formed(const PolyV<V>& A, const PolyV<V>& B, __m512i n, __m512i m, __mmask8 live,
+                                              __m512i q, const Crossing* given) {
+  if constexpr (V == kVerts) {
+    return given ? *given : crossing8(A, B, n, m, live, q);
+  } else {
+    return *given;
+  }
+}
+
+// The wide lanes (V = kWideVerts) come from the walk only: c1, c2 given, no lane of
+// `many`, and qe holds the 12 bits of each lane's hint, which its next hint repeats.
+template <int V>
+POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B, __m512i n, __m512i m, int nmax,
+                                           int mmax, __m512d ox, __m512d oy, Overlap* const* out, bool* const* hit,
+                                           std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
+                                           __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1,
+                                           const Crossing* pre2, const Many& mc) {
+  constexpr bool kNarrow = V == kVerts;
   const __m512i one = _mm512_set1_epi64(1);
   const __m512d z = _mm512_setzero_pd();
   unsigned left = general;
@@ -687,43 +902,44 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
     // Crossing points P1 on b's edge k1 (entering, through a's edge i1) and P2 on k2
     // (leaving, through i2). Overlap boundary: P1, b[k1+1..k2], P2, a[i2+1..i1], P1
     // (Green's theorem); the pieces not used are dropped by the compiler.
-    const Crossing c1 = pre1 ? *pre1 : crossing8(A, B, n, m, live, qe);
-    const Crossing c2 = pre2 ? *pre2 : crossing8(A, B, n, m, live, ql);
+    const Crossing c1 = given_or_formed(A, B, n, m, live, qe, pre1);
+    const Crossing c2 = given_or_formed(A, B, n, m, live, ql, pre2);
     const __m512d p1x = c1.px, p1y = c1.py, p2x = c2.px, p2y = c2.py;
     G3v g1 = c1.enter_b, g2 = c2.leave_b, g3 = c2.leave_a, g4 = c1.enter_a;
     Weights w_b = chain_masks8(m, c1.k, c2.k), w_a = chain_masks8(n, c2.i, c1.i);
     // Sums of the E and the L crossing points (S = sum L - sum E) and their count.
     __m512d sex = p1x, sey = p1y, slx = p2x, sly = p2y;
     __m512i crossings = _mm512_set1_epi64(2);
-    const __mmask8 more = live & many;
-    if (more != 0) {
-      // The lanes' further crossings, in ascending bit order as in many_crossings: E ones
-      // add to g1, g4 and the E points, L ones to g2, g3 and the L points.
-      w_b = {_mm512_mask_blend_epi64(more, w_b.pos, mc.wb.pos), _mm512_mask_blend_epi64(more, w_b.neg, mc.wb.neg)};
-      w_a = {_mm512_mask_blend_epi64(more, w_a.pos, mc.wa.pos), _mm512_mask_blend_epi64(more, w_a.neg, mc.wa.neg)};
-      // One E and one L crossing per round (their chains are independent, so they overlap),
-      // in the lanes that have them.
-      __m512i xe = _mm512_maskz_and_epi64(more, mc.xe, _mm512_sub_epi64(mc.xe, one));  // after the first
-      __m512i xl = _mm512_maskz_and_epi64(more, mc.xl, _mm512_sub_epi64(mc.xl, one));
-      for (;;) {
-        const __mmask8 ke = _mm512_test_epi64_mask(xe, xe), kl = _mm512_test_epi64_mask(xl, xl);
-        if ((ke | kl) == 0) break;
-        const Crossing ce = crossing8(A, B, n, m, ke, lowest_bit(xe));
-        const Crossing cl = crossing8(A, B, n, m, kl, lowest_bit(xl));
-        xe = _mm512_and_si512(xe, _mm512_sub_epi64(xe, one));
-        xl = _mm512_and_si512(xl, _mm512_sub_epi64(xl, one));
-        add_masked(g1, ke, ce.enter_b);
-        add_masked(g4, ke, ce.enter_a);
-        sex = _mm512_mask_add_pd(sex, ke, sex, ce.px);
-        sey = _mm512_mask_add_pd(sey, ke, sey, ce.py);
-        add_masked(g2, kl, cl.leave_b);
-        add_masked(g3, kl, cl.leave_a);
-        slx = _mm512_mask_add_pd(slx, kl, slx, cl.px);
-        sly = _mm512_mask_add_pd(sly, kl, sly, cl.py);
-        crossings = _mm512_mask_add_epi64(crossings, ke, crossings, one);
-        crossings = _mm512_mask_add_epi64(crossings, kl, crossings, one);
+    const __mmask8 more = kNarrow ? live & many : 0;
+    if constexpr (kNarrow)
+      if (more != 0) {
+        // The lanes' further crossings, in ascending bit order as in many_crossings: E ones
+        // add to g1, g4 and the E points, L ones to g2, g3 and the L points.
+        w_b = {_mm512_mask_blend_epi64(more, w_b.pos, mc.wb.pos), _mm512_mask_blend_epi64(more, w_b.neg, mc.wb.neg)};
+        w_a = {_mm512_mask_blend_epi64(more, w_a.pos, mc.wa.pos), _mm512_mask_blend_epi64(more, w_a.neg, mc.wa.neg)};
+        // One E and one L crossing per round (their chains are independent, so they overlap),
+        // in the lanes that have them.
+        __m512i xe = _mm512_maskz_and_epi64(more, mc.xe, _mm512_sub_epi64(mc.xe, one));  // after the first
+        __m512i xl = _mm512_maskz_and_epi64(more, mc.xl, _mm512_sub_epi64(mc.xl, one));
+        for (;;) {
+          const __mmask8 ke = _mm512_test_epi64_mask(xe, xe), kl = _mm512_test_epi64_mask(xl, xl);
+          if ((ke | kl) == 0) break;
+          const Crossing ce = crossing8(A, B, n, m, ke, lowest_bit(xe));
+          const Crossing cl = crossing8(A, B, n, m, kl, lowest_bit(xl));
+          xe = _mm512_and_si512(xe, _mm512_sub_epi64(xe, one));
+          xl = _mm512_and_si512(xl, _mm512_sub_epi64(xl, one));
+          add_masked(g1, ke, ce.enter_b);
+          add_masked(g4, ke, ce.enter_a);
+          sex = _mm512_mask_add_pd(sex, ke, sex, ce.px);
+          sey = _mm512_mask_add_pd(sey, ke, sey, ce.py);
+          add_masked(g2, kl, cl.leave_b);
+          add_masked(g3, kl, cl.leave_a);
+          slx = _mm512_mask_add_pd(slx, kl, slx, cl.px);
+          sly = _mm512_mask_add_pd(sly, kl, sly, cl.py);
+          crossings = _mm512_mask_add_epi64(crossings, ke, crossings, one);
+          crossings = _mm512_mask_add_epi64(crossings, kl, crossings, one);
+        }
       }
-    }
     // The chain sums: of one term each where every lane's chains allow it, else whole.
     G3v gb, ga;
     if (more == 0 && (chain1_fits8(m, c1.k, c2.k) & chain1_fits8(n, c2.i, c1.i) & live) == live) {
@@ -731,9 +947,13 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
       // a's chain from i2 to i1: edge i2 is c2's; edge i2 + 1 runs from c2's a_j to c1's a_i.
       gb = chain1_8(m, c1.k, c2.k, c1.bx, c1.by, c1.bex, c1.bey, c1.blx, c1.bly, c2.bx, c2.by);
       ga = chain1_8(n, c2.i, c1.i, c2.ax, c2.ay, c2.aex, c2.aey, c2.ajx, c2.ajy, c1.ax, c1.ay);
-    } else {
+    } else if constexpr (kNarrow) {
       gb = chain8(B, mmax, w_b);
       ga = chain8(A, nmax, w_a);
+    } else {  // (a walk's chains always weight at most one edge; the scalar kernel decides otherwise)
+      gb = ga = G3v{z, z, z};
+      left |= live;
+      live = 0;
     }
     const __m512d a2 = sum6(g1.a, gb.a, g2.a, g3.a, ga.a, g4.a);
     const __m512d cx = sum6(g1.x, gb.x, g2.x, g3.x, ga.x, g4.x);
@@ -793,7 +1013,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
     live = done;
     // The next step's hint: the two crossings of a lane settled with exactly two.
     hints = _mm512_maskz_or_epi64(static_cast<__mmask8>(done & ~more), _mm512_set1_epi64(kOverlapHintValid),
-                                  _mm512_or_si512(qe, _mm512_slli_epi64(ql, 6)));
+                                  kNarrow ? _mm512_or_si512(qe, _mm512_slli_epi64(ql, 6)) : qe);
   }
   alignas(64) std::int64_t h[kLanes];
   _mm512_store_si512(h, hints);
@@ -805,7 +1025,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline unsig
       *hit[l] = false;
     }
   // batch8 returns to SSE code right after this: the vector registers' upper halves are
-  // cleared here (with finish8 out of line, GCC left them dirty, and the SSE code after
+  // cleared here (with finish_lanes out of line, GCC left them dirty, and the SSE code after
   // ran up to three times slower).
   _mm256_zeroupper();
   return left;
@@ -841,59 +1061,81 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
   std::uint16_t unused_hint = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
   if (detail::overlap_batch_lanes()) {
-    // Eight-lane passes over the pairs with 3..8 vertices each (the last one padded);
+    // Eight-lane passes over the pairs with 3..8 vertices each, and over the wide pairs with
+    // a hint (batch_wide), each kind in its own lanes (the last pass of each padded);
     // others go to intersect_convex.
     // The lanes' pairs by address: a copy would read each query back 16 bytes at a time
     // just after the caller stored it 8 bytes at a time (a wait on the stores), and the
     // array of copies was zeroed on every call.
-    const OverlapQuery* lanes[kLanes];
-    Overlap* lane_out[kLanes];
-    bool* lane_hit[kLanes];
-    std::uint16_t lane_hint[kLanes];
-    std::uint16_t* lane_hint_out[kLanes];
-    int filled = 0;
-    const auto flush = [&] {
-      if (counts) {
+    struct Pass {
+      const OverlapQuery* lanes[kLanes];
+      Overlap* out[kLanes];
+      bool* hit[kLanes];
+      std::uint16_t hint[kLanes];
+      std::uint16_t* hint_out[kLanes];
+      int filled = 0;
+    };
+    Pass narrow, wide;
+    const auto flush = [&](Pass& s) {
+      if (counts && &s == &narrow) {  // (the counts are of the narrow lanes, overlap.hpp)
         ++counts->passes;
-        counts->pairs += static_cast<std::uint64_t>(filled);
+        counts->pairs += static_cast<std::uint64_t>(s.filled);
       }
-      const unsigned left = batch8(lanes, lane_out, lane_hit, lane_hint, lane_hint_out);
-      for (int l = 0; l < filled; ++l) {
-        const std::size_t p = static_cast<std::size_t>(lane_out[l] - out);
+      const unsigned left = (&s == &wide) ? batch_wide(s.lanes, s.out, s.hit, s.hint, s.hint_out)
+                                          : batch8(s.lanes, s.out, s.hit, s.hint, s.hint_out);
+      for (int l = 0; l < s.filled; ++l) {
+        const std::size_t p = static_cast<std::size_t>(s.out[l] - out);
         if ((left >> l) & 1u)
-          hit[p] = intersect_convex(q[p].a, q[p].b, out[p], lane_hint[l], *lane_hint_out[l]);
+          hit[p] = intersect_convex(q[p].a, q[p].b, out[p], s.hint[l], *s.hint_out[l]);
         else
           ++settled;
       }
-      filled = 0;
+      s.filled = 0;
+    };
+    const auto add = [&](Pass& s, std::size_t k) {
+      s.lanes[s.filled] = &q[k];
+      s.out[s.filled] = out + k;
+      s.hit[s.filled] = hit + k;
+      s.hint[s.filled] = hint_in ? hint_in[k] : std::uint16_t{0};
+      s.hint_out[s.filled++] = hint_out ? hint_out + k : &unused_hint;
+      if (s.filled == kLanes) flush(s);
+    };
+    // Pad a last pass with copies of its first pair. They write the first pair's own
+    // result to its own slot again (the lanes are independent: the same bits), so no
+    // scratch results need to be formed, nor zeroed (a memset of ~1 % of the step).
+    const auto last = [&](Pass& s) {
+      if (s.filled == 0) return;
+      for (int l = s.filled; l < kLanes; ++l) {
+        s.lanes[l] = s.lanes[0];
+        s.out[l] = s.out[0];
+        s.hit[l] = s.hit[0];
+        s.hint[l] = s.hint[0];
+        s.hint_out[l] = s.hint_out[0];
+      }
+      flush(s);
     };
     for (; k < q.size(); ++k) {
       const std::size_t n = q[k].a.size(), m = q[k].b.size();
-      if (!fits_overlap_lanes(n, m)) {
-        hit[k] = intersect_convex(q[k].a, q[k].b, out[k], hint_in ? hint_in[k] : std::uint16_t{0},
-                                  hint_out ? hint_out[k] : unused_hint);
-        continue;
-      }
-      lanes[filled] = &q[k];
-      lane_out[filled] = out + k;
-      lane_hit[filled] = hit + k;
-      lane_hint[filled] = hint_in ? hint_in[k] : std::uint16_t{0};
-      lane_hint_out[filled++] = hint_out ? hint_out + k : &unused_hint;
-      if (filled == kLanes) flush();
+      const std::uint16_t h = hint_in ? hint_in[k] : std::uint16_t{0};
+      if (fits_overlap_lanes(n, m))
+        add(narrow, k);
+      else if (has_wide_hints(n, m) && (h & kOverlapHintValid))
+        add(wide, k);
+      else
+        hit[k] = intersect_convex(q[k].a, q[k].b, out[k], h, hint_out ? hint_out[k] : unused_hint);
     }
-    if (filled > 0) {
-      // Pad the last pass with copies of its first pair. They write the first pair's own
-      // result to its own slot again (the lanes are independent: the same bits), so no
-      // scratch results need to be formed, nor zeroed (a memset of ~1 % of the step).
-      for (int l = filled; l < kLanes; ++l) {
-        lanes[l] = lanes[0];
-        lane_out[l] = lane_out[0];
-        lane_hit[l] = lane_hit[0];
-        lane_hint[l] = lane_hint[0];
-        lane_hint_out[l] = lane_hint_out[0];
+    last(narrow);
+    // A wide pass costs about two wide pairs one by one (BM_OverlapWideOneByOneHinted
+    // against BM_OverlapPolydemBatchOnWalkPairs<guessed_wide_step_pairs, true>): one or two
+    // left over take intersect_convex, which gives the same bits.
+    if (wide.filled <= 2) {
+      for (int l = 0; l < wide.filled; ++l) {
+        const std::size_t p = static_cast<std::size_t>(wide.out[l] - out);
+        hit[p] = intersect_convex(q[p].a, q[p].b, out[p], wide.hint[l], *wide.hint_out[l]);
       }
-      flush();
+      wide.filled = 0;
     }
+    last(wide);
     return settled;
   }
 #endif

@@ -30,10 +30,12 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 constexpr std::size_t kBlock = 256;
 static_assert(ContactSchedule::kSegmentBlock == kBlock, "the force order's segments are whole blocks");
 // Pairs for the vector lanes whose overlaps are computed together (intersect_convex_batch)
-// before their forces; a chunk holds at most as many again for the general path (more than
-// 8 vertices: 5 % of the pairs of the benchmark packings).
+// before their forces; a chunk holds up to four times as many in all: the pairs with more
+// than 8 vertices (5 % of the pairs of the benchmark packings) and, without fetching ahead,
+// those added until the wide ones among them fill a pass of their lanes.
 constexpr std::size_t kOverlapChunk = 32;
-constexpr std::size_t kChunkCapacity = 2 * kOverlapChunk;
+constexpr std::size_t kChunkCapacity = 4 * kOverlapChunk;
+constexpr std::size_t kLanes = 8;  // pairs per pass of intersect_convex_batch
 // Grain g's force and torque plus (add_force) or minus a contact's force f at point c,
 // on raw arrays (World::contacts_stage keeps them in locals; World::add_force_to).
 using GearState = std::array<Vec2, gear::kOrder>;
@@ -411,8 +413,16 @@ void World::contacts_stage(bool step_path) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
         // step that formed its proof left it, not in contact and without history, which
         // is what the kernel would find again ("Pairs proven apart").
-        std::size_t nq = 0, for_lanes = 0, c1 = c0;
-        for (; c1 < stop && for_lanes < kOverlapChunk && nq < kChunkCapacity; ++c1) {
+        // Past kOverlapChunk pairs for the lanes, a chunk with wide pairs (has_wide_hints)
+        // goes on until they fill a pass of their own (or the chunk's room runs short),
+        // and it always ends with whole passes of the narrow lanes. (Not where the pairs'
+        // grains are fetched ahead: those chunks are of fixed size.)
+        std::size_t nq = 0, for_lanes = 0, for_wide = 0, c1 = c0;
+        const auto more = [&] {
+          if (for_lanes < kOverlapChunk || for_lanes % kLanes != 0) return true;
+          return !ahead && for_wide % kLanes != 0 && nq + 2 * kLanes <= kChunkCapacity;
+        };
+        for (; c1 < stop && nq < kChunkCapacity && more(); ++c1) {
           const std::uint32_t i = PairList::first(keys[c1]), j = PairList::second(keys[c1]);
           if (leave_out && apart_.left_out(c1, i, j)) {
             ++blocks_[c1 / kBlock].left_apart;
@@ -422,6 +432,7 @@ void World::contacts_stage(bool step_path) {
           query[nq] = {grains.world(i), grains.world(j)};
           hint_in[nq] = hints[c1];  // (the forces of initialize_accelerations too: one rule)
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
+          for_wide += has_wide_hints(query[nq].a.size(), query[nq].b.size()) && (hint_in[nq] & kOverlapHintValid);
           ++nq;
         }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));

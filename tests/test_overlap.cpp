@@ -630,6 +630,41 @@ std::vector<std::pair<Poly, Poly>> shallow_pairs(int count, std::uint64_t seed) 
   return out;
 }
 
+// intersect_convex_batch over q, from the hints `in` (none: nullptr).
+struct BatchRun {
+  std::vector<Overlap> out;
+  std::vector<char> hit;
+  std::vector<std::uint16_t> hint;
+};
+BatchRun run_batch(const std::vector<OverlapQuery>& q, const std::uint16_t* in) {
+  BatchRun r{std::vector<Overlap>(q.size()), std::vector<char>(q.size()), std::vector<std::uint16_t>(q.size())};
+  std::unique_ptr<bool[]> hit(new bool[q.size()]);
+  intersect_convex_batch(q, r.out.data(), hit.get(), nullptr, in, r.hint.data());
+  for (std::size_t k = 0; k < q.size(); ++k) r.hit[k] = hit[k];
+  return r;
+}
+
+// Every hint value (the flag with all 12 bits) for pair p, in the lanes (4096 copies of the
+// pair at once) and one by one: each must give an overlap with the bits of want(hint) and
+// the next hint `next_hint`.
+template <class Want>
+void check_every_hint(const OverlapQuery& p, Want want, std::uint16_t next_hint, const std::string& where) {
+  std::vector<std::uint16_t> all(4096), next(4096);
+  for (std::size_t v = 0; v < all.size(); ++v) all[v] = static_cast<std::uint16_t>(kOverlapHintValid | v);
+  std::vector<OverlapQuery> same(all.size(), p);
+  std::vector<Overlap> o(all.size());
+  std::unique_ptr<bool[]> h(new bool[all.size()]);
+  intersect_convex_batch(same, o.data(), h.get(), nullptr, all.data(), next.data());
+  for (std::size_t v = 0; v < all.size(); ++v) {
+    ASSERT_TRUE(h[v] && same_bits(o[v], want(all[v])) && next[v] == next_hint)
+        << where << " hint " << all[v] << " (next " << next_hint << ")";
+    Overlap s;
+    std::uint16_t n1 = 1;
+    ASSERT_TRUE(intersect_convex(p.a, p.b, s, all[v], n1) && same_bits(s, want(all[v])) && n1 == next_hint)
+        << "scalar, " << where << " hint " << all[v];
+  }
+}
+
 TEST(OverlapWalk, TheTrueHintGivesTheSearchsBitsAndEveryOtherHintIsRefused) {
   // A pair's hint names the two crossings of its last overlap. Where the matrices hold
   // no exact zero, the certified walk and the full search take the same formulas, so the
@@ -656,69 +691,131 @@ TEST(OverlapWalk, TheTrueHintGivesTheSearchsBitsAndEveryOtherHintIsRefused) {
   const int best = detail::overlap_simd_level();
   for (int level = 0; level <= best; ++level) {
     detail::set_overlap_simd_limit(level);
-    std::vector<Overlap> out0(np), out1(np);
-    std::unique_ptr<bool[]> hit0(new bool[np]), hit1(new bool[np]);
-    std::vector<std::uint16_t> h0(np), h1(np);
-    intersect_convex_batch(q, out0.data(), hit0.get(), nullptr, nullptr, h0.data());
+    const BatchRun r0 = run_batch(q, nullptr);
     std::size_t hinted = 0;
     for (std::size_t k = 0; k < np; ++k) {
       Overlap o;
       std::uint16_t next = 1;
-      ASSERT_EQ(intersect_convex(q[k].a, q[k].b, o, 0, next), hit0[k]) << "level " << level << " pair " << k;
-      ASSERT_TRUE(same_bits(o, out0[k])) << "level " << level << " pair " << k;
-      ASSERT_EQ(next, h0[k]) << "level " << level << " pair " << k;
-      hinted += h0[k] != 0;
-      if (h0[k] != 0) ASSERT_TRUE(hit0[k] && out0[k].crossings == 2);
+      ASSERT_EQ(intersect_convex(q[k].a, q[k].b, o, 0, next), r0.hit[k]) << "level " << level << " pair " << k;
+      ASSERT_TRUE(same_bits(o, r0.out[k])) << "level " << level << " pair " << k;
+      ASSERT_EQ(next, r0.hint[k]) << "level " << level << " pair " << k;
+      hinted += r0.hint[k] != 0;
+      if (r0.hint[k] != 0) ASSERT_TRUE(r0.hit[k] && r0.out[k].crossings == 2);
     }
     ASSERT_GT(hinted, np / 5) << "the cases must exercise the walk";
-    intersect_convex_batch(q, out1.data(), hit1.get(), nullptr, h0.data(), h1.data());
+    const BatchRun r1 = run_batch(q, r0.hint.data());
     for (std::size_t k = 0; k < np; ++k) {
-      ASSERT_EQ(hit1[k], hit0[k]) << "level " << level << " pair " << k;
-      ASSERT_TRUE(same_bits(out1[k], out0[k])) << "level " << level << " pair " << k;
-      ASSERT_EQ(h1[k], h0[k]) << "level " << level << " pair " << k;
+      ASSERT_EQ(r1.hit[k], r0.hit[k]) << "level " << level << " pair " << k;
+      ASSERT_TRUE(same_bits(r1.out[k], r0.out[k])) << "level " << level << " pair " << k;
+      ASSERT_EQ(r1.hint[k], r0.hint[k]) << "level " << level << " pair " << k;
     }
-    // Every other hint, for 24 hinted pairs: in the lanes (4096 copies of the pair at once)
-    // and one by one.
-    std::vector<std::uint16_t> all(4096), next(4096);
-    for (std::size_t v = 0; v < all.size(); ++v) all[v] = static_cast<std::uint16_t>(kOverlapHintValid | v);
+    // Every other hint, for 24 hinted pairs, and every hint for 24 pairs with four
+    // crossings (no hint of their own).
     std::size_t tried = 0;
     for (std::size_t k = 0; k < np && tried < 24; ++k) {
-      if (h0[k] == 0) continue;
+      if (r0.hint[k] == 0) continue;
       ++tried;
-      std::vector<OverlapQuery> same(all.size(), q[k]);
-      std::vector<Overlap> o(all.size());
-      std::unique_ptr<bool[]> h(new bool[all.size()]);
-      intersect_convex_batch(same, o.data(), h.get(), nullptr, all.data(), next.data());
-      for (std::size_t v = 0; v < all.size(); ++v) {
-        ASSERT_TRUE(h[v] && same_bits(o[v], out0[k]) && next[v] == h0[k])
-            << "level " << level << " pair " << k << " hint " << all[v] << " (true " << h0[k] << ")";
-        Overlap s;
-        std::uint16_t n1 = 0;
-        ASSERT_TRUE(intersect_convex(q[k].a, q[k].b, s, all[v], n1) && same_bits(s, out0[k]) && n1 == h0[k])
-            << "scalar, level " << level << " pair " << k << " hint " << all[v];
-      }
+      ASSERT_NO_FATAL_FAILURE(check_every_hint(
+          q[k], [&](std::uint16_t) -> const Overlap& { return r0.out[k]; }, r0.hint[k],
+          "level " + std::to_string(level) + " pair " + std::to_string(k)));
     }
     ASSERT_EQ(tried, 24u);
-    // Every hint, for 24 pairs with four crossings (no hint of their own).
     tried = 0;
     for (std::size_t k = 0; k < np && tried < 24; ++k) {
-      if (!hit0[k] || out0[k].crossings < 4) continue;
+      if (!r0.hit[k] || r0.out[k].crossings < 4) continue;
       ++tried;
-      for (std::size_t v = 0; v < all.size(); ++v) {
-        Overlap s;
-        std::uint16_t n1 = 1;
-        ASSERT_TRUE(intersect_convex(q[k].a, q[k].b, s, all[v], n1) && same_bits(s, out0[k]) && n1 == 0)
-            << "scalar, level " << level << " pair " << k << " hint " << all[v];
-      }
-      std::vector<OverlapQuery> same(all.size(), q[k]);
-      std::vector<Overlap> o(all.size());
-      std::unique_ptr<bool[]> h(new bool[all.size()]);
-      intersect_convex_batch(same, o.data(), h.get(), nullptr, all.data(), next.data());
-      for (std::size_t v = 0; v < all.size(); ++v)
-        ASSERT_TRUE(h[v] && same_bits(o[v], out0[k]) && next[v] == 0)
-            << "level " << level << " pair " << k << " hint " << all[v];
+      ASSERT_NO_FATAL_FAILURE(check_every_hint(
+          q[k], [&](std::uint16_t) -> const Overlap& { return r0.out[k]; }, 0,
+          "level " + std::to_string(level) + " pair " + std::to_string(k)));
     }
     ASSERT_EQ(tried, 24u);
+  }
+  detail::set_overlap_simd_limit(-1);
+}
+
+TEST(OverlapWalk, WidePairsKeepTheirCrossingsAndTheirLanesGiveTheScalarBits) {
+  // Pairs with a polygon of 9..16 vertices (has_wide_hints: docs/geometry.md, "Wide
+  // pairs"): the general path leaves the hint of two proper crossings, in the wide format;
+  // with it, the walk decides, by other formulas (the two-crossing sums, not the chain
+  // assembly), so its bits may differ but not its overlap beyond round-off (an
+  // independent check of both). Only the true crossings may certify: every other hint
+  // value gives the general path's bits. The sixteen-vertex lanes (batch_wide, 4096
+  // copies of a pair at once) and the scalar kernel must agree bit for bit at every SIMD
+  // level. Fails if the general path leaves a wrong hint, if the wide hint is decoded
+  // with another lb or la, or if the lanes and the scalar walk differ.
+  const SimdCapReset reset;
+  SplitMix64 rng{91};
+  std::vector<std::pair<Poly, Poly>> cases;
+  for (int it = 0; it < 600; ++it) {
+    const int wide = 9 + it % 8, other = 3 + (it / 8) % 14;
+    const Poly w = random_convex(rng, {rng.range(-5, 5), rng.range(-5, 5)}, wide);
+    const double ang = rng.range(0, 2 * std::numbers::pi), dist = rng.range(1.6, 2.6);
+    const Poly o = random_convex(rng, w[0] + Vec2{dist * std::cos(ang), dist * std::sin(ang)}, other);
+    if (it % 2)
+      cases.emplace_back(w, o);
+    else
+      cases.emplace_back(o, w);
+  }
+  const int best = detail::overlap_simd_level();
+  std::vector<OverlapQuery> q;
+  for (const auto& c : cases) {
+    ASSERT_TRUE(has_wide_hints(c.first.size(), c.second.size()));
+    q.push_back({c.first, c.second});
+  }
+  const std::size_t np = q.size();
+  for (int level = 0; level <= best; ++level) {
+    detail::set_overlap_simd_limit(level);
+    const BatchRun r0 = run_batch(q, nullptr);
+    const std::size_t hinted =
+        static_cast<std::size_t>(std::count_if(r0.hint.begin(), r0.hint.end(), [](std::uint16_t h) { return h != 0; }));
+    for (std::size_t k = 0; k < np; ++k) {
+      if (r0.hint[k] == 0) continue;
+      ASSERT_TRUE(r0.hit[k] && r0.out[k].crossings == 2) << "level " << level << " pair " << k;
+      ASSERT_EQ(r0.hint[k] & ~std::uint16_t{0x0fff}, kOverlapHintValid) << "pair " << k;
+    }
+    ASSERT_GT(hinted, np / 10) << "the cases must exercise the wide hints";
+    const BatchRun r1 = run_batch(q, r0.hint.data());
+    for (std::size_t k = 0; k < np; ++k) {
+      ASSERT_EQ(r1.hint[k], r0.hint[k]) << "level " << level << " pair " << k;
+      ASSERT_EQ(r1.hit[k], r0.hit[k]) << "level " << level << " pair " << k;
+      if (r0.hint[k] == 0) {
+        ASSERT_TRUE(same_bits(r1.out[k], r0.out[k])) << "level " << level << " pair " << k;
+      } else {
+        // The kernel's round-off: Green sums about a[0], R from the overlap (as the
+        // two-crossing tests above and bench_overlap's walk check take it).
+        double r = 0.0;
+        for (const Vec2& v : q[k].a) r = std::max(r, norm(v - q[k].a[0]));
+        for (const Vec2& v : q[k].b) r = std::max(r, norm(v - q[k].a[0]));
+        const double eps = 64 * std::numeric_limits<double>::epsilon(), area = r0.out[k].area;
+        EXPECT_NEAR(r1.out[k].area, area, eps * r * r) << "pair " << k;
+        EXPECT_LE(norm(r1.out[k].centroid - r0.out[k].centroid), eps * r * r * r / area) << "pair " << k;
+        EXPECT_LE(norm(r1.out[k].normal - r0.out[k].normal), eps * r * r / area) << "pair " << k;
+        EXPECT_EQ(r1.out[k].crossings, 2);
+      }
+      Overlap s;
+      std::uint16_t next = 1;
+      ASSERT_EQ(intersect_convex(q[k].a, q[k].b, s, r0.hint[k], next), r1.hit[k]) << "level " << level << " pair " << k;
+      ASSERT_TRUE(same_bits(s, r1.out[k]) && next == r1.hint[k]) << "scalar, level " << level << " pair " << k;
+    }
+    // Every hint value for 12 hinted pairs: only the true one takes the walk.
+    std::size_t tried = 0;
+    for (std::size_t k = 0; k < np && tried < 12; ++k) {
+      if (r0.hint[k] == 0) continue;
+      ++tried;
+      ASSERT_NO_FATAL_FAILURE(check_every_hint(
+          q[k], [&](std::uint16_t h) -> const Overlap& { return h == r0.hint[k] ? r1.out[k] : r0.out[k]; }, r0.hint[k],
+          "level " + std::to_string(level) + " pair " + std::to_string(k)));
+    }
+    ASSERT_EQ(tried, 12u);
+    // A wide pair whose boxes are apart, with a hint, in the lanes: no overlap, no hint.
+    const Poly far = transform(q[0].b.size() > 8 ? cases[0].second : cases[0].first, 0.0, {40.0, 0.0});
+    const Poly& near = q[0].b.size() > 8 ? cases[0].first : cases[0].second;
+    std::vector<OverlapQuery> apart(8, OverlapQuery{near, far});
+    std::vector<Overlap> oa(8);
+    std::unique_ptr<bool[]> ha(new bool[8]);
+    std::vector<std::uint16_t> in(8, kOverlapHintValid), na(8, 1);
+    intersect_convex_batch(apart, oa.data(), ha.get(), nullptr, in.data(), na.data());
+    for (int l = 0; l < 8; ++l) EXPECT_TRUE(!ha[l] && same_bits(oa[l], Overlap{}) && na[l] == 0) << "lane " << l;
   }
   detail::set_overlap_simd_limit(-1);
 }

@@ -63,10 +63,13 @@ bool intersect_convex(std::span<const Vec2> a, std::span<const Vec2> b, Overlap&
 
 /// A pair's hint: the two crossings of its last two-crossing overlap, kOverlapHintValid |
 /// qe | ql << 6 with qe = 8 k1 + i1 (b's edge k1 enters a through a's edge i1) and ql the
-/// leaving one; 0 for none. Where the hint certifies (both crossings with strict signs,
-/// chains of at most two vertices strictly inside the other polygon), the overlap is
-/// taken from those crossings (docs/geometry.md, "The last step's crossings"), so the
-/// result depends on the hint: it is part of a pair's state.
+/// leaving one; 0 for none. A wide pair (a polygon of 9..16 vertices, has_wide_hints)
+/// keeps kOverlapHintValid | k1 | i1 << 4 | lb << 8 | la << 10 instead, with the leaving
+/// crossing at b's edge k2 = (k1 + lb) mod m and a's edge i2 = (i1 - la) mod n: only
+/// chains of at most two vertices (lb, la <= 2) can certify, so 12 bits hold them too. Where the hint certifies (both
+/// crossings with strict signs, chains of at most two vertices strictly inside the other polygon), the overlap is taken
+/// from those crossings (docs/geometry.md, "The last step's crossings"), so the result depends on the hint: it is part
+/// of a pair's state.
 inline constexpr std::uint16_t kOverlapHintValid = 0x8000;
 
 /// intersect_convex starting from `hint`; `next` gets the hint for the pair's next step.
@@ -83,6 +86,16 @@ struct OverlapQuery {
 /// intersect_convex one by one. Callers that fill the lanes in chunks count with it.
 constexpr bool fits_overlap_lanes(std::size_t n, std::size_t m) { return n >= 3 && m >= 3 && n <= 8 && m <= 8; }
 
+/// Largest vertex count of a wide pair's polygons (the wide hint's 4-bit indices).
+inline constexpr std::size_t kWideHintMaxVertices = 16;
+/// Whether a pair of polygons with n and m vertices is wide: too large for the eight-vertex
+/// lanes, small enough for the wide hint (kOverlapHintValid's comment). Wide pairs with a
+/// hint take the walk from their last crossings too, in vector lanes of their own
+/// (docs/geometry.md, "Wide pairs").
+constexpr bool has_wide_hints(std::size_t n, std::size_t m) {
+  return n >= 3 && m >= 3 && n <= kWideHintMaxVertices && m <= kWideHintMaxVertices && !fits_overlap_lanes(n, m);
+}
+
 /// intersect_convex on each pair of `q`: hit[k], out[k] (and hint_out[k]) are, bit for bit,
 /// what intersect_convex(q[k].a, q[k].b, out[k], hint_in[k], hint_out[k]) returns and
 /// writes (tested); without hint_in, with hint 0 for every pair; without hint_out, the
@@ -97,7 +110,8 @@ constexpr bool fits_overlap_lanes(std::size_t n, std::size_t m) { return n >= 3 
 /// detail::overlap_batch_lanes): a figure for tests and benchmarks, not part of the result.
 /// With `lanes`, adds the eight-lane passes run and the pairs given to them: a pass that
 /// does not fill its lanes costs as much as a full one, so callers count how full they
-/// keep them (World::contacts_stage, StepProfile).
+/// keep them (World::contacts_stage, StepProfile). Only the passes of pairs that fit the
+/// lanes are counted; the wide pairs' passes (has_wide_hints) are rarely full by design.
 struct OverlapLaneCounts {
   std::uint64_t passes = 0, pairs = 0;
 };
