@@ -76,7 +76,7 @@ struct PolyV {
   __mmask8 has[V];                   // lanes whose polygon has vertex i
   __mmask8 nan;                      // lanes with a NaN coordinate
   __m512d lo_x, hi_x, lo_y, hi_y;
-  int rows = V;  // rows formed (x, y past them: copies of row 0)
+  int rows = V;  // rows formed (the wide polygons' rows past them are not)
 };
 
 constexpr int kWideVerts = static_cast<int>(kWideHintMaxVertices);
@@ -373,8 +373,9 @@ POLYDEM_BATCH_TARGET __m512d select8(const __m512d* r, Sel s) {
   return _mm512_mask_blend_pd(s.b2, _mm512_mask_blend_pd(s.b1, r01, r23), _mm512_mask_blend_pd(s.b1, r45, r67));
 }
 // Row k[lane] of the V rows: select8's blends for the narrow rows (registers); for the wide
-// ones, which are in memory, one gather (double l of row k is at 8 k + l; a lane's k past
-// the rows, in a lane not tried, reads a row in range).
+// ones, which are in memory, one gather (double l of row k is at 8 k + l). A lane whose k
+// is past its polygon (a lane not tried: its hint names no vertex of it) reads a row of
+// the array that may not have been formed; its values reach no result (certify's masks).
 template <int V>
 POLYDEM_BATCH_TARGET __m512d select_row(const __m512d* r, __m512i k, Sel s) {
   if constexpr (V == kVerts) {

@@ -635,11 +635,12 @@ struct BatchRun {
   std::vector<Overlap> out;
   std::vector<char> hit;
   std::vector<std::uint16_t> hint;
+  std::size_t settled = 0;  // by the vector lanes
 };
 BatchRun run_batch(const std::vector<OverlapQuery>& q, const std::uint16_t* in) {
   BatchRun r{std::vector<Overlap>(q.size()), std::vector<char>(q.size()), std::vector<std::uint16_t>(q.size())};
   std::unique_ptr<bool[]> hit(new bool[q.size()]);
-  intersect_convex_batch(q, r.out.data(), hit.get(), nullptr, in, r.hint.data());
+  r.settled = intersect_convex_batch(q, r.out.data(), hit.get(), nullptr, in, r.hint.data());
   for (std::size_t k = 0; k < q.size(); ++k) r.hit[k] = hit[k];
   return r;
 }
@@ -775,6 +776,7 @@ TEST(OverlapWalk, WidePairsKeepTheirCrossingsAndTheirLanesGiveTheScalarBits) {
     }
     ASSERT_GT(hinted, np / 10) << "the cases must exercise the wide hints";
     const BatchRun r1 = run_batch(q, r0.hint.data());
+    std::size_t walked_bits = 0;  // hinted pairs whose bits the walk changed
     for (std::size_t k = 0; k < np; ++k) {
       ASSERT_EQ(r1.hint[k], r0.hint[k]) << "level " << level << " pair " << k;
       ASSERT_EQ(r1.hit[k], r0.hit[k]) << "level " << level << " pair " << k;
@@ -789,13 +791,35 @@ TEST(OverlapWalk, WidePairsKeepTheirCrossingsAndTheirLanesGiveTheScalarBits) {
         const double eps = 64 * std::numeric_limits<double>::epsilon(), area = r0.out[k].area;
         EXPECT_NEAR(r1.out[k].area, area, eps * r * r) << "pair " << k;
         EXPECT_LE(norm(r1.out[k].centroid - r0.out[k].centroid), eps * r * r * r / area) << "pair " << k;
-        EXPECT_LE(norm(r1.out[k].normal - r0.out[k].normal), eps * r * r / area) << "pair " << k;
+        // (The normal is the chord's direction: its crossing points carry ~eps r.)
+        EXPECT_LE(norm(r1.out[k].normal - r0.out[k].normal), eps * r / r0.out[k].length) << "pair " << k;
         EXPECT_EQ(r1.out[k].crossings, 2);
+        walked_bits += !same_bits(r1.out[k], r0.out[k]);
       }
       Overlap s;
       std::uint16_t next = 1;
       ASSERT_EQ(intersect_convex(q[k].a, q[k].b, s, r0.hint[k], next), r1.hit[k]) << "level " << level << " pair " << k;
       ASSERT_TRUE(same_bits(s, r1.out[k]) && next == r1.hint[k]) << "scalar, level " << level << " pair " << k;
+    }
+    // The walk was taken (its formulas give other last bits in most pairs), and with the
+    // lanes, by the lanes: all but one or two left over per batch, and none handed back.
+    EXPECT_GT(walked_bits, hinted / 2) << "level " << level;
+    if (detail::overlap_batch_lanes()) EXPECT_GE(r1.settled + 2, hinted) << "level " << level;
+    // Lanes with a coordinate that is NaN, infinite or beyond the lanes' range, with the
+    // pair's true hint: handed to the scalar kernel, whose bits they must have.
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e200}) {
+      std::size_t k = 0;
+      while (r0.hint[k] == 0) ++k;
+      Poly a = cases[k].first;
+      a[2].y = bad;
+      std::vector<OverlapQuery> odd(8, OverlapQuery{a, cases[k].second});
+      std::vector<std::uint16_t> in(8, r0.hint[k]);
+      const BatchRun ro = run_batch(odd, in.data());
+      Overlap s;
+      std::uint16_t n1 = 1;
+      const bool h = intersect_convex(a, cases[k].second, s, r0.hint[k], n1);
+      for (int l = 0; l < 8; ++l)
+        EXPECT_TRUE(ro.hit[l] == h && same_bits(ro.out[l], s) && ro.hint[l] == n1) << "bad " << bad << " lane " << l;
     }
     // Every hint value for 12 hinted pairs: only the true one takes the walk.
     std::size_t tried = 0;
