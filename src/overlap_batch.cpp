@@ -652,28 +652,23 @@ POLYDEM_BATCH_TARGET void lane_inputs(const OverlapQuery* const* q, LaneInputs& 
 // counts n, m (the largest nmax, mmax), the local origin o = a[0] of each pair
 // (overlap.cpp: for round-off), and the polygons.
 struct LanesW {
-  __m512i n, m;
-  int nmax = 0, mmax = 0;
+  LaneInputs in;
   __m512d ox, oy;
   PolyW A, B;
 };
 POLYDEM_BATCH_TARGET void fill_wide(const OverlapQuery* const* q, LanesW& L) {
-  LaneInputs in;
+  LaneInputs& in = L.in;
   lane_inputs(q, in);
-  L.n = in.n;
-  L.m = in.m;
-  L.nmax = in.nmax;
-  L.mmax = in.mmax;
   // (The rows up to the largest count, rounded up to four.)
-  const int rows = (std::max(L.nmax, L.mmax) + 3) / 4 * 4;
+  const int rows = (std::max(in.nmax, in.mmax) + 3) / 4 * 4;
   L.A.rows = L.B.rows = rows;
   RawW ra, rb;
   raw_wide(in.pa, in.na, rows, ra);
   raw_wide(in.pb, in.nb, rows, rb);
   L.ox = ra.blk[0][0];
   L.oy = ra.blk[0][1];
-  load_wide(ra, L.n, L.ox, L.oy, L.A);
-  load_wide(rb, L.m, L.ox, L.oy, L.B);
+  load_wide(ra, in.n, L.ox, L.oy, L.A);
+  load_wide(rb, in.m, L.ox, L.oy, L.B);
 }
 
 // The lanes with a NaN coordinate (`odd`: intersect_convex decides them whole), the lanes
@@ -842,7 +837,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch_wide(const O
                                                                          std::uint16_t* const* hint_out) {
   LanesW L;
   fill_wide(q, L);
-  const __m512i n = L.n, m = L.m;
+  const __m512i n = L.in.n, m = L.in.m;
   const Screen sc = screen_lanes(L.A, L.B);
   // The wide hint (overlap.hpp): k1 | i1 << 4 | lb << 8 | la << 10, the leaving crossing at
   // k2 = (k1 + lb) mod m, i2 = (i1 - la) mod n; lb, la of 3 cannot certify.
@@ -864,7 +859,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch_wide(const O
   const __mmask8 apart = static_cast<__mmask8>(~sc.odd & ~cert & sc.boxes_apart);
   const __mmask8 general = static_cast<__mmask8>(~cert & ~apart);
   Many mc;  // (not read: no lane of `many`)
-  return finish_lanes(L.A, L.B, n, m, L.nmax, L.mmax, L.ox, L.oy, out, hit, hint_out, cert, general, 0,
+  return finish_lanes(L.A, L.B, n, m, L.in.nmax, L.in.mmax, L.ox, L.oy, out, hit, hint_out, cert, general, 0,
                       _mm512_and_si512(hint, _mm512_set1_epi64(0x0fff)), _mm512_setzero_si512(), &w1, &w2, mc);
 }
 

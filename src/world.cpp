@@ -432,7 +432,8 @@ void World::contacts_stage(bool step_path) {
           query[nq] = {grains.world(i), grains.world(j)};
           hint_in[nq] = hints[c1];  // (the forces of initialize_accelerations too: one rule)
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
-          for_wide += has_wide_hints(query[nq].a.size(), query[nq].b.size()) && (hint_in[nq] & kOverlapHintValid);
+          if (!ahead)  // (only these chunks grow for them: `more`)
+            for_wide += has_wide_hints(query[nq].a.size(), query[nq].b.size()) && (hint_in[nq] & kOverlapHintValid);
           ++nq;
         }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
