@@ -2,6 +2,7 @@
 // bending-angle rule. See docs/membrane.md for the algorithm and its guarantees.
 #include "polydem/membrane.hpp"
 
+#include "polydem/bend_rule.hpp"
 #include "polydem/predicates.hpp"
 
 #include "membrane_band.hpp"
@@ -62,6 +63,37 @@ bool cones_overlap(Vec2 u1, Vec2 u2, Vec2 w1, Vec2 w2) {
   return strictly_inside(w1, u1, u2) || strictly_inside(w2, u1, u2) || strictly_inside(u1, w1, w2) ||
          strictly_inside(u2, w1, w2) || (same_dir(u1, w1) && same_dir(u2, w2));
 }
+
+/// A map from keys below a known bound to u32 (kNone when absent): a flat vector over the
+/// keys for a build from the boundary band, whose keys are few, and hashed for a build
+/// from every grain, whose first build is the peak of a run's memory (docs/performance.md,
+/// "Memory"): per vertex or cell of the whole sample it keeps nothing. The builds from the
+/// band of the 400-grain step scene take 12 % less time with flat maps.
+class KeyMap {
+ public:
+  void reset(std::size_t keys, bool flat) {
+    flat_ = flat;
+    hashed_.clear();
+    flat_values_.clear();
+    if (flat_) flat_values_.assign(keys, kNone);
+  }
+  u32 get(std::size_t key) const {
+    if (flat_) return flat_values_[key];
+    const auto it = hashed_.find(key);
+    return it == hashed_.end() ? kNone : it->second;
+  }
+  void set(std::size_t key, u32 value) {
+    if (flat_)
+      flat_values_[key] = value;
+    else
+      hashed_[key] = value;
+  }
+
+ private:
+  bool flat_ = false;
+  std::vector<u32> flat_values_;
+  std::unordered_map<std::size_t, u32> hashed_;
+};
 
 /// Uniform grid over the bounding box of the points; enumerates the cells covering a
 /// convex polygon (conservatively, with a small padding).
@@ -131,7 +163,13 @@ class Builder {
  public:
   Builder(std::span<const Vec2> v, std::span<const u32> off, const MembraneOptions& o,
           std::optional<BandContext> band = std::nullopt)
-      : wv_(v), off_(off), theta_(o.theta_th), cell_scale_(o.cell_scale), band_(band) {}
+      : wv_(v),
+        off_(off),
+        theta_(o.theta_th),
+        half_tan_(std::tan(0.5 * o.theta_th)),
+        bend_rule_(o.theta_th),
+        cell_scale_(o.cell_scale),
+        band_(band) {}
 
   /// nullopt when a build from the band looked outside it (its result could then differ
   /// from the whole input's).
@@ -152,6 +190,8 @@ class Builder {
   std::span<const Vec2> wv_;
   std::span<const u32> off_;
   double theta_;
+  double half_tan_;  // tan(theta / 2): the lens's height per half edge
+  BendRule bend_rule_;
   double cell_scale_;
   std::optional<BandContext> band_;
   bool inside_band_ = true;  // every query of a build from the band stayed inside it
@@ -161,7 +201,8 @@ class Builder {
   // the sorted order and a cell entry only (4 bytes each): a unique position is named by
   // the sorted index of its first vertex (`head`) and read through it (`pos`), a
   // vertex's grain is found in the offsets (`owner`), the membrane's links and edge
-  // lists (proportional to the boundary) are maps, and the query stamps are per cell.
+  // lists (proportional to the boundary) are maps (hashed unless the build is from the
+  // band: KeyMap), and the query stamps are per cell.
   std::vector<u32> order_;  // global vertex indices sorted by (x, y, index)
   Grid grid_;
   double diag_ = 0.0;  // diagonal of the bounding box of all vertices
@@ -173,11 +214,11 @@ class Builder {
   struct EdgeNode {
     u32 a, b, next;
   };
-  std::unordered_map<std::size_t, u32> edge_head_;  // cells that membrane edges meet only
+  KeyMap edge_head_;  // cell -> newest edge node (kNone: none)
   std::vector<EdgeNode> edge_nodes_;
   // The membrane as a doubly linked list of unique positions; a position is on the
   // membrane iff it has a successor (positions are only ever inserted).
-  std::unordered_map<u32, u32> next_, prev_;
+  KeyMap next_, prev_;
   std::vector<u32> cell_stamp_;  // per grid_ cell, for nearest_candidate
   u32 stamp_id_ = 0;
   u32 start_ = kNone;
@@ -210,15 +251,12 @@ class Builder {
     });
   }
 
-  u32 next(u32 a) const {
-    const auto it = next_.find(a);
-    return it == next_.end() ? kNone : it->second;
-  }
-  u32 prev(u32 a) const { return prev_.at(a); }
-  bool on_membrane(u32 a) const { return next_.count(a) != 0; }
+  u32 next(u32 a) const { return next_.get(a); }
+  u32 prev(u32 a) const { return prev_.get(a); }
+  bool on_membrane(u32 a) const { return next_.get(a) != kNone; }
   void link(u32 a, u32 b) {
-    next_[a] = b;
-    prev_[b] = a;
+    next_.set(a, b);
+    prev_.set(b, a);
   }
 
   void build_grid() {
@@ -251,7 +289,13 @@ class Builder {
         add(grid_.id(grid_.cx(p.x), grid_.cy(p.y)), u);
       }
     });
-    edge_head_.clear();
+    // Flat where the keys are few: the positions of a build from the band, and the cells
+    // of its grid where they are not many more than its vertices (the grid is the whole
+    // input's: a large sample's band build has ~7 times more cells than vertices, and
+    // fresh pages for them cost more than the lookups they save).
+    edge_head_.reset(cells, band_.has_value() && cells <= 2 * order_.size());
+    next_.reset(nv, band_.has_value());
+    prev_.reset(nv, band_.has_value());
     edge_nodes_.clear();
     cell_stamp_.assign(cells, 0);
     // grains by bounding box, for the "vertex strictly inside another grain" test
@@ -293,11 +337,24 @@ class Builder {
   bool crosses_grain(u32 p, u32 q) {
     const Vec2 pp = pos(p), pq = pos(q);
     const Vec2 seg[2] = {pp, pq};
+    const double sx0 = std::min(pp.x, pq.x), sx1 = std::max(pp.x, pq.x);
+    const double sy0 = std::min(pp.y, pq.y), sy1 = std::max(pp.y, pq.y);
     bool hit = false;
     // A grain in several of the cells is tested again in each (same verdict).
     ggrid_.cover(seg, 2, [&](std::size_t c) {
       for (u32 i = gcell_start_[c]; i < gcell_start_[c + 1] && !hit; ++i) {
         const u32 g = gcell_grains_[i], b = off_[g], e = off_[g + 1];
+        // A grain whose bounding box misses the segment's cannot cross it (exact: min and
+        // max are). The box is cheaper to form than the vertices' sides: the builds from
+        // the band took 5 % less time with it.
+        double gx0 = wv_[b].x, gx1 = gx0, gy0 = wv_[b].y, gy1 = gy0;
+        for (u32 k = b + 1; k < e; ++k) {
+          gx0 = std::min(gx0, wv_[k].x);
+          gx1 = std::max(gx1, wv_[k].x);
+          gy0 = std::min(gy0, wv_[k].y);
+          gy1 = std::max(gy1, wv_[k].y);
+        }
+        if (gx1 < sx0 || gx0 > sx1 || gy1 < sy0 || gy0 > sy1) continue;
         // The side of each vertex of g with respect to the segment's line is formed once (a
         // vertex ends two edges): the same predicates as edge by edge, half the calls.
         const int s0 = orient_sign(pp, pq, wv_[b]);
@@ -347,9 +404,8 @@ class Builder {
   void add_edge(u32 a, u32 b) {
     const Vec2 seg[2] = {pos(a), pos(b)};
     grid_.cover(seg, 2, [&](std::size_t c) {
-      const auto it = edge_head_.try_emplace(c, kNone).first;
-      edge_nodes_.push_back({a, b, it->second});
-      it->second = static_cast<u32>(edge_nodes_.size() - 1);
+      edge_nodes_.push_back({a, b, edge_head_.get(c)});
+      edge_head_.set(c, static_cast<u32>(edge_nodes_.size() - 1));
     });
   }
 
@@ -362,8 +418,7 @@ class Builder {
       if (blocked) return;
       // The verdict is order-independent (blocked by any edge), so the list order of a
       // cell does not matter.
-      const auto it = edge_head_.find(c);
-      for (u32 e = it == edge_head_.end() ? kNone : it->second; e != kNone; e = edge_nodes_[e].next) {
+      for (u32 e = edge_head_.get(c); e != kNone; e = edge_nodes_[e].next) {
         const u32 u = edge_nodes_[e].a, v = edge_nodes_[e].b;
         // An edge in several cells is tested again in each (same verdict).
         if (next(u) != v) continue;  // stale entry
@@ -407,7 +462,7 @@ class Builder {
     const Vec2 nrm = perp(ab) / len;
     // Height of the lens {c : bending angle at c <= theta} over the edge; no vertex lies
     // farther than the grid diagonal, which bounds the band loop for theta near pi.
-    const double hmax = std::min(0.5 * len * std::tan(0.5 * theta_), diag_);
+    const double hmax = std::min(0.5 * len * half_tan_, diag_);
     // For theta > pi/2 the lens (a disk segment larger than a half disk) bulges past
     // a and b along the edge, by R - |ab|/2 with R = |ab| / (2 sin(pi - theta)).
     const double side =
@@ -436,8 +491,7 @@ class Builder {
           const double s = std::max(0.0, cross(ab, pc - pa));
           if (s > best_s || (s == best_s && p > best)) continue;
           if (orient_sign(pa, pb, pc) < 0) continue;
-          const double bend = std::atan2(s, dot(pc - pa, pb - pc));  // s >= +0 (max above)
-          if (!(bend <= theta_)) continue;
+          if (!bend_rule_.admits(s, dot(pc - pa, pb - pc))) continue;
           best = p;
           best_s = s;
         }

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "polydem/bend_rule.hpp"
 #include "polydem/membrane.hpp"
 
 #include "test_support.hpp"
@@ -513,6 +514,41 @@ TEST(Membrane, BoundaryBandOfGrainsWithoutSizeBuildsFromEveryGrain) {
   const Membrane m = build_membrane(s.v, s.off, {M_PI / 4}, &info);
   EXPECT_EQ(info.grains_built, s.grains());
   EXPECT_GE(m.vertices.size(), 3u);
+}
+
+// The refinement's bending rule decides most candidates without the atan2 (BendRule): its
+// verdict must be the atan2's on every input, in particular at ratios s / d within a few
+// ulps of tan(theta) and at the edges of the quick test's margin, for thresholds inside
+// and outside the quick test's range, and at zeros of either sign.
+TEST(Membrane, BendRuleGivesTheAtan2sVerdict) {
+  SplitMix64 rng(20261215);
+  std::size_t checked = 0;
+  for (const double theta :
+       {0.0, 5e-4, 1e-3, 0.01, 0.3, M_PI / 8, M_PI / 4, 1.0, 1.4, 1.5, 1.5000001, M_PI / 2, 2.0, 3.0}) {
+    const BendRule rule(theta);
+    const auto check = [&](double s, double d) {
+      if (!(s >= 0.0)) return;  // the rule's domain: s = max(0, ...) >= +0
+      ++checked;
+      ASSERT_EQ(rule.admits(s, d), std::atan2(s, d) <= theta) << "theta " << theta << " s " << s << " d " << d;
+    };
+    for (const double s0 : {0.0, 1.0})
+      for (const double d0 : {0.0, -0.0, 1.0, -1.0}) check(s0, d0);
+    const double t = std::tan(theta);
+    for (int k = 0; k < 20000; ++k) {
+      const double d = std::ldexp(rng.uniform(1.0, 2.0), static_cast<int>(rng.next() % 40) - 20);
+      const double sd = (rng.next() & 1) ? d : -d;
+      check(rng.uniform(0.0, 4.0) * d, sd);  // anywhere
+      // On the line s = d tan(theta): within a few ulps, and at the quick test's margins.
+      const double on = d * t;
+      double s = on;
+      const int ulps = static_cast<int>(rng.next() % 9);
+      for (int u = 0; u < ulps; ++u) s = std::nextafter(s, (k & 1) ? 0.0 : 2.0 * on + 1.0);
+      check(s, d);
+      for (const double e : {1e-8, -1e-8, 1.0001e-8, -1.0001e-8, 0.9999e-8, -0.9999e-8, 1e-7, -1e-7})
+        check(on * (1.0 + e), d);
+    }
+  }
+  EXPECT_GT(checked, 2000000u);  // (those with tan(theta) < 0 drop out of the line's)
 }
 
 TEST(Membrane, RejectsBadInput) {
