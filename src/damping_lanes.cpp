@@ -5,7 +5,6 @@
 // (-ffp-contract=off), so each lane has the bits of the scalar code.
 #include "damping_lanes.hpp"
 
-#include <atomic>
 #include <cstddef>
 
 #include "simd_lanes.hpp"
@@ -13,11 +12,11 @@
 namespace polydem {
 
 namespace {
-std::atomic<bool> g_lanes_allowed{true};
+simd::LanesSwitch g_lanes;
 }
 
 namespace detail {
-void set_damping_lanes(bool enabled) { g_lanes_allowed.store(enabled, std::memory_order_relaxed); }
+void set_damping_lanes(bool enabled) { g_lanes.allow(enabled); }
 }  // namespace detail
 
 namespace damping_lanes {
@@ -25,19 +24,10 @@ namespace damping_lanes {
 #if defined(__x86_64__) && defined(__GNUC__)
 namespace {
 
-const bool g_cpu = __builtin_cpu_supports("avx512f");
-
-// GCC 12 warns about the intentionally undefined source operands inside its own AVX-512
-// intrinsics (-Wuninitialized false positive) and about the ABI of vector arguments of
-// the always-inline helpers; neither applies.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
+POLYDEM_SIMD_WARNINGS_OFF  // (simd_lanes.hpp)
 #define POLYDEM_LANES_TARGET __attribute__((target("avx512f"), always_inline)) inline
 
-struct State8 {
+    struct State8 {
   __m512d vx, vy, w, px, py, im, ii, pad;  // GrainState's fields (pad: its last 8 bytes)
 };
 
@@ -117,18 +107,9 @@ POLYDEM_LANES_TARGET __m512d impulse8(State8& a, State8& c, __m512d ex, __m512d 
   return _mm512_maskz_mov_pd(on, J);
 }
 
-// v[p[l]] in the low 128 bits, v[p[k]] in the high ones.
-POLYDEM_LANES_TARGET __m256d two_pairs(const Vec2* v, const std::uint32_t* p, int l, int k) {
-  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(&v[p[l]].x)), _mm_loadu_pd(&v[p[k]].x), 1);
-}
-// Lane l = (x, y) of v[p[l]]: eight 16-byte loads put together, the (x, y) pairs split.
+// Lane l = (x, y) of v[p[l]].
 POLYDEM_LANES_TARGET void pairs8(const Vec2* v, const std::uint32_t* p, __m512d& x, __m512d& y) {
-  // Blocks of 128 bits: (0, 2, 4, 6) and (1, 3, 5, 7), so that unpacking the low and the
-  // high elements of each block gives lanes 0..7 in order.
-  const __m512d even = _mm512_insertf64x4(_mm512_castpd256_pd512(two_pairs(v, p, 0, 2)), two_pairs(v, p, 4, 6), 1);
-  const __m512d odd = _mm512_insertf64x4(_mm512_castpd256_pd512(two_pairs(v, p, 1, 3)), two_pairs(v, p, 5, 7), 1);
-  x = _mm512_unpacklo_pd(even, odd);
-  y = _mm512_unpackhi_pd(even, odd);
+  simd::pairs8(&v[0].x, 2, p, x, y);
 }
 
 #undef POLYDEM_LANES_TARGET
@@ -202,7 +183,7 @@ __attribute__((target("avx512f"))) void sweep8_avx512(ContactSchedule::GrainStat
   store_states(gs, gj, c, valid & _mm512_cmp_pd_mask(c.im, z, _CMP_NEQ_UQ));
 }
 
-#pragma GCC diagnostic pop
+POLYDEM_SIMD_WARNINGS_ON
 
 }  // namespace
 #endif
@@ -213,13 +194,7 @@ bool detail::damping_lanes_in_use() { return damping_lanes::available(); }
 
 namespace damping_lanes {
 
-bool available() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  return g_cpu && g_lanes_allowed.load(std::memory_order_relaxed);
-#else
-  return false;
-#endif
-}
+bool available() { return g_lanes.on(); }
 
 void sweep8(ContactSchedule::GrainState* gs, const std::uint32_t* p, const std::uint32_t* i, const std::uint32_t* j,
             const double* gamma_n, const double* gamma_t, const Vec2* point, const Vec2* normal,

@@ -1,5 +1,7 @@
 #include "polydem/world.hpp"
 
+#include "polydem/law_lanes.hpp"
+
 #include "polydem/block_ops.hpp"
 #include "polydem/damping.hpp"
 #include "polydem/fetch_ahead.hpp"
@@ -407,8 +409,14 @@ void World::contacts_stage(bool step_path) {
       OverlapQuery query[kChunkCapacity];
       Overlap overlap[kChunkCapacity];
       bool overlapping[kChunkCapacity];
-      std::uint32_t index[kChunkCapacity];
+      std::uint32_t index[kChunkCapacity], first[kChunkCapacity], second[kChunkCapacity];
       std::uint16_t hint_in[kChunkCapacity], hint_out[kChunkCapacity];
+      // The paper's law in vector lanes (law_lanes.hpp; not where the contacts are
+      // recorded: the records hold the scalar law's whole ContactResult).
+      const bool in_lanes =
+          std::is_same_v<std::decay_t<decltype(law)>, CoulombSpringLaw> && !recording && law_lanes::available();
+      static_assert(law_lanes::Results::kCapacity >= kChunkCapacity);
+      law_lanes::Results lr;
       for (std::size_t c0 = home; c0 < stop;) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
         // step that formed its proof left it, not in contact and without history, which
@@ -429,6 +437,8 @@ void World::contacts_stage(bool step_path) {
             continue;
           }
           index[nq] = static_cast<std::uint32_t>(c1);
+          first[nq] = i;
+          second[nq] = j;
           query[nq] = {grains.world(i), grains.world(j)};
           hint_in[nq] = hints[c1];  // (the forces of initialize_accelerations too: one rule)
           for_lanes += fits_overlap_lanes(query[nq].a.size(), query[nq].b.size());
@@ -439,13 +449,22 @@ void World::contacts_stage(bool step_path) {
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
         intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes,
                                hint_in, hint_out);
+        if (in_lanes) {
+          for (std::size_t q = nq; q % kLanes != 0; ++q) {  // (a last pass reads whole rows)
+            index[q] = index[0];
+            first[q] = first[0];
+            second[q] = second[0];
+          }
+          law_lanes::coulomb_spring(
+              {overlap, overlapping, index, first, second, lin, vel, spin_rate, history, material, params, step_dt}, nq,
+              lr);
+        }
         c0 = c1;
         for (std::size_t q = 0; q < nq; ++q) {
           const std::size_t p = index[q];
           const std::size_t b = p / kBlock;
           if (b != sb) close_sums(b);
-          const std::uint32_t i = PairList::first(keys[p]);
-          const std::uint32_t j = PairList::second(keys[p]);
+          const std::uint32_t i = first[q], j = second[q];
           const Overlap& ov = overlap[q];
           if (on_step) hints[p] = hint_out[q];
           if (!overlapping[q]) {
@@ -456,33 +475,62 @@ void World::contacts_stage(bool step_path) {
             continue;
           }
           if (on_step) apart_.found_overlapping(p);
-          // Eq. (3): relative velocity of the two material points at the overlap centroid;
-          // branch vectors point from each centre of mass to that point.
-          const Vec2 li = ov.centroid - lin[i][0];
-          const Vec2 lj = ov.centroid - lin[j][0];
-          const Vec2 vi = vel[i] + cross(spin_rate[i], li);
-          const Vec2 vj = vel[j] + cross(spin_rate[j], lj);
-          ContactInput in;
-          in.overlap = &ov;
-          in.rel_velocity = vi - vj;
-          in.dt = step_dt;
-          ContactResult res;
-          law.compute(in, params(material[i], material[j]), history[p], res);
-          active[p] = res.sliding ? PairList::kSliding : PairList::kSticking;
-          pair_force[p] = res.force;
+          // The force on i (-f on j), its torques about the centres, cross(c - x, f) (those
+          // add_force forms), the contact's state and energies: from the lanes, or here.
+          Vec2 f;
+          double ti, tj, en, et, fric;
+          bool sliding;
+          if (in_lanes) {
+            f = {lr.fx[q], lr.fy[q]};
+            ti = lr.torque_i[q];
+            tj = lr.torque_j[q];
+            en = lr.energy_normal[q];
+            et = lr.energy_tangential[q];
+            fric = lr.friction_loss[q];
+            sliding = (lr.sliding[q / kLanes] >> (q % kLanes)) & 1u;
+            history[p].dx_t = lr.dx_t[q];
+          } else {
+            // Eq. (3): relative velocity of the two material points at the overlap centroid;
+            // branch vectors point from each centre of mass to that point.
+            const Vec2 li = ov.centroid - lin[i][0];
+            const Vec2 lj = ov.centroid - lin[j][0];
+            const Vec2 vi = vel[i] + cross(spin_rate[i], li);
+            const Vec2 vj = vel[j] + cross(spin_rate[j], lj);
+            ContactInput in;
+            in.overlap = &ov;
+            in.rel_velocity = vi - vj;
+            in.dt = step_dt;
+            ContactResult res;
+            law.compute(in, params(material[i], material[j]), history[p], res);
+            f = res.force;
+            ti = cross(li, f);
+            tj = cross(lj, f);
+            en = res.energy_normal;
+            et = res.energy_tangential;
+            fric = res.friction_loss;
+            sliding = res.sliding;
+            if (recording) records[p] = ContactRecord{i, j, ov, res};
+          }
+          active[p] = sliding ? PairList::kSliding : PairList::kSticking;
+          pair_force[p] = f;
           pair_point[p] = ov.centroid;
           pair_normal[p] = ov.normal;
           // The force on i and j: on one thread on both, on threads on those whose home
           // segment this is (a grain's first pair is at most this one, so at or after
           // `home` means in this segment); the others' are late (accumulate_stage).
-          if (one_thread || first_pair[i] >= home) add_force(force, torque, lin, i, res.force, ov.centroid);
-          if (one_thread || first_pair[j] >= home) subtract_force(force, torque, lin, j, res.force, ov.centroid);
-          s.en += res.energy_normal;
-          s.et += res.energy_tangential;
-          s.fric += res.friction_loss;
+          if (one_thread || first_pair[i] >= home) {
+            force[i] += f;
+            torque[i] += ti;
+          }
+          if (one_thread || first_pair[j] >= home) {
+            force[j] -= f;
+            torque[j] -= tj;
+          }
+          s.en += en;
+          s.et += et;
+          s.fric += fric;
           if (ov.depth > overlap_frac * std::min(radius[i], radius[j]) && bad_overlap_[b] == std::uint32_t(-1))
             bad_overlap_[b] = static_cast<std::uint32_t>(p);
-          if (recording) records[p] = ContactRecord{i, j, ov, res};
         }
       }
       close_sums(b1);

@@ -11,6 +11,7 @@
 #endif
 
 #include "polydem/block_ops.hpp"
+#include "polydem/law_lanes.hpp"
 #include "polydem/overlap.hpp"
 #include "polydem/state_hash.hpp"
 #include "polydem/voronoi.hpp"
@@ -87,19 +88,34 @@ TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
   EXPECT_NE(h1, settle_hash(1, 8, 3000)) << "a different seed must give a different state";
 }
 
+namespace {
+// The settling run with a kernel's vector lanes and with its scalar code (switched by its
+// testing hook `allow`): the same bits. `lanes_run` says whether the lanes run on this CPU.
+void expect_lanes_give_the_same_run(bool lanes_run, void (*allow)(bool), const char* name) {
+  if (!lanes_run) {
+    ::testing::Test::RecordProperty(name, "not on this CPU: not checked");
+    GTEST_SKIP() << "no AVX-512F: " << name << " take their scalar code here";
+  }
+  const std::uint64_t h = settle_hash(1, 7, 3000);
+  allow(false);
+  const std::uint64_t scalar = settle_hash(1, 7, 3000);
+  allow(true);
+  EXPECT_EQ(scalar, h) << name;
+}
+}  // namespace
+
 TEST(Determinism, BlockDivisionsInLanesGiveTheSameRun) {
   // The predictor's and the corrector's divisions and roots, taken for blocks of grains
   // in vector lanes (block_ops.hpp), against their scalar loops: the same run, bit for
   // bit (147 grains: blocks of 64, 64 and a tail of 19).
-  if (!detail::block_ops_lanes()) {
-    ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: not checked");
-    GTEST_SKIP() << "no AVX-512F: the block divisions take their scalar loops here";
-  }
-  const std::uint64_t h = settle_hash(1, 7, 3000);
-  detail::set_block_ops_lanes(false);
-  const std::uint64_t scalar = settle_hash(1, 7, 3000);
-  detail::set_block_ops_lanes(true);
-  EXPECT_EQ(scalar, h);
+  expect_lanes_give_the_same_run(detail::block_ops_lanes(), detail::set_block_ops_lanes, "block_ops_lanes");
+}
+
+TEST(Determinism, LawInLanesGivesTheSameRun) {
+  // The paper's law for eight contacts per vector pass (law_lanes.hpp) against the scalar
+  // law of the contacts loop: the same run, bit for bit (forces, torques, springs, slip
+  // states and the energy books all enter the hash or the next steps).
+  expect_lanes_give_the_same_run(law_lanes::available(), detail::set_law_lanes, "law_lanes");
 }
 
 TEST(Determinism, EveryOverlapSimdLevelGivesTheSameRun) {
