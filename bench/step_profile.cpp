@@ -73,6 +73,8 @@ int main(int argc, char** argv) {
   std::printf("overlap kernel: %.3f eight-lane passes per grain-step, %.2f %% of their lanes empty\n",
               static_cast<double>(p.lanes.passes) / (n * static_cast<double>(p.steps)),
               p.lanes.passes ? 100.0 * (1.0 - static_cast<double>(p.lanes.pairs) / (8.0 * p.lanes.passes)) : 0.0);
+  std::printf("law: %.3f eight-lane passes per grain-step (0: the scalar law)\n",
+              static_cast<double>(p.law_passes) / (n * static_cast<double>(p.steps)));
   std::printf("wall %.3f s  particle-steps/s %.3g  ns/contact %.1f\n", wall, n * static_cast<double>(steps) / wall,
               wall * 1e9 / (static_cast<double>(steps) * static_cast<double>(w->pairs.active_count())));
   std::printf("| stage | ns/grain/step | share |\n|---|---|---|\n");

@@ -24,7 +24,9 @@ namespace damping_lanes {
 #if defined(__x86_64__) && defined(__GNUC__)
 namespace {
 
-POLYDEM_SIMD_WARNINGS_OFF  // (simd_lanes.hpp)
+// (simd_lanes.hpp)
+POLYDEM_SIMD_WARNINGS_OFF
+
 #define POLYDEM_LANES_TARGET __attribute__((target("avx512f"), always_inline)) inline
 
     struct State8 {

@@ -3,6 +3,8 @@
 // with the same IEEE operations in the same order, its selects as lane masks.
 #include "polydem/law_lanes.hpp"
 
+#include <cstddef>
+
 #include "simd_lanes.hpp"
 
 namespace polydem {
@@ -35,8 +37,11 @@ POLYDEM_LAW_INLINE __m512d load_each(const double* base, const std::uint32_t* g)
 
 // Slots q0..q0+7 (`hit`: those that take the law, a subset of the slots that exist).
 POLYDEM_LAW_TARGET void pass(const Chunk& c, std::size_t q0, __mmask8 hit, Results& out) {
+  // The fields read by their offsets in doubles.
   static_assert(sizeof(Overlap) == 14 * sizeof(double) && sizeof(ContactHistory) == 3 * sizeof(double));
-  static_assert(sizeof(ContactParams) == 5 * sizeof(double));
+  static_assert(offsetof(Overlap, centroid) == 1 * sizeof(double) && offsetof(Overlap, normal) == 7 * sizeof(double) &&
+                offsetof(Overlap, depth) == 11 * sizeof(double));
+  static_assert(offsetof(ContactHistory, dx_t) == 0 && offsetof(ContactHistory, fn_visc) == sizeof(double));
   static_assert(sizeof(Chunk::GearRow) == 12 * sizeof(double));
   const __m512d zero = _mm512_setzero_pd();
   const std::uint32_t* const gi = c.first + q0;
@@ -127,6 +132,8 @@ POLYDEM_LAW_TARGET void pass(const Chunk& c, std::size_t q0, __mmask8 hit, Resul
   out.sliding[q0 / 8] = static_cast<std::uint8_t>(slides);
 }
 
+#undef POLYDEM_LAW_TARGET
+#undef POLYDEM_LAW_INLINE
 POLYDEM_SIMD_WARNINGS_ON
 
 }  // namespace

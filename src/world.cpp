@@ -14,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #ifdef POLYDEM_HAVE_OPENMP
 #include <omp.h>
@@ -415,7 +416,7 @@ void World::contacts_stage(bool step_path) {
       // recorded: the records hold the scalar law's whole ContactResult).
       const bool in_lanes =
           std::is_same_v<std::decay_t<decltype(law)>, CoulombSpringLaw> && !recording && law_lanes::available();
-      static_assert(law_lanes::Results::kCapacity >= kChunkCapacity);
+      static_assert(law_lanes::Results::kCapacity >= kChunkCapacity && kChunkCapacity % law_lanes::kWidth == 0);
       law_lanes::Results lr;
       for (std::size_t c0 = home; c0 < stop;) {
         // The chunk: the next pairs not proven apart. A pair proven apart is left as the
@@ -450,7 +451,7 @@ void World::contacts_stage(bool step_path) {
         intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes,
                                hint_in, hint_out);
         if (in_lanes) {
-          for (std::size_t q = nq; q % kLanes != 0; ++q) {  // (a last pass reads whole rows)
+          for (std::size_t q = nq; q % law_lanes::kWidth != 0; ++q) {  // (a last pass reads whole rows)
             index[q] = index[0];
             first[q] = first[0];
             second[q] = second[0];
@@ -458,6 +459,7 @@ void World::contacts_stage(bool step_path) {
           law_lanes::coulomb_spring(
               {overlap, overlapping, index, first, second, lin, vel, spin_rate, history, material, params, step_dt}, nq,
               lr);
+          blocks_[b0].law_passes += (nq + law_lanes::kWidth - 1) / law_lanes::kWidth;
         }
         c0 = c1;
         for (std::size_t q = 0; q < nq; ++q) {
@@ -487,7 +489,7 @@ void World::contacts_stage(bool step_path) {
             en = lr.energy_normal[q];
             et = lr.energy_tangential[q];
             fric = lr.friction_loss[q];
-            sliding = (lr.sliding[q / kLanes] >> (q % kLanes)) & 1u;
+            sliding = (lr.sliding[q / law_lanes::kWidth] >> (q % law_lanes::kWidth)) & 1u;
             history[p].dx_t = lr.dx_t[q];
           } else {
             // Eq. (3): relative velocity of the two material points at the overlap centroid;
@@ -559,10 +561,12 @@ void World::contacts_stage(bool step_path) {
     total.fric += s.fric;
     total.left_apart += s.left_apart;
     total.lanes.passes += s.lanes.passes;
+    total.law_passes += s.law_passes;
     total.lanes.pairs += s.lanes.pairs;
   }
   profile.pairs_left_apart += total.left_apart;
   profile.lanes.passes += total.lanes.passes;
+  profile.law_passes += total.law_passes;
   profile.lanes.pairs += total.lanes.pairs;
   energies.elastic_normal = total.en;
   energies.elastic_tangential = total.et;

@@ -24,7 +24,8 @@ namespace {
 
 // A Voronoi sample with voids falling under gravity into a fixed three-walled box:
 // contacts are born, slide and die, and the pair list is rebuilt many times.
-std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
+// The law's eight-lane passes of the run go to *law_passes where asked.
+std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps, std::uint64_t* law_passes = nullptr) {
   test::ThreadCount team(threads);
   VoronoiOptions o;
   o.nx = 12;
@@ -47,6 +48,7 @@ std::uint64_t settle_hash(int threads, std::uint64_t seed, int steps) {
   ws.parallel_min_grains = 0;   // open every OpenMP region, even for this small sample
   World w(std::move(g), {m}, ws);
   w.run(static_cast<std::uint64_t>(steps));
+  if (law_passes) *law_passes = w.profile.law_passes;
   EXPECT_GT(w.pairs.active_count(), 50u);
   // Pairs over more than one of the contacts stage's blocks (256 pairs), whose sums the
   // threads form apart and one thread across them in a run (World::contacts_stage).
@@ -89,6 +91,12 @@ TEST(Determinism, SameSeedSameHashForOneAndTwoThreads) {
 }
 
 namespace {
+// A kernel's testing hook `allow`, turned on again however the test ends.
+struct LanesAllowed {
+  void (*allow)(bool);
+  ~LanesAllowed() { allow(true); }
+};
+
 // The settling run with a kernel's vector lanes and with its scalar code (switched by its
 // testing hook `allow`): the same bits. `lanes_run` says whether the lanes run on this CPU.
 void expect_lanes_give_the_same_run(bool lanes_run, void (*allow)(bool), const char* name) {
@@ -96,6 +104,7 @@ void expect_lanes_give_the_same_run(bool lanes_run, void (*allow)(bool), const c
     ::testing::Test::RecordProperty(name, "not on this CPU: not checked");
     GTEST_SKIP() << "no AVX-512F: " << name << " take their scalar code here";
   }
+  const LanesAllowed restore{allow};
   const std::uint64_t h = settle_hash(1, 7, 3000);
   allow(false);
   const std::uint64_t scalar = settle_hash(1, 7, 3000);
@@ -116,6 +125,15 @@ TEST(Determinism, LawInLanesGivesTheSameRun) {
   // law of the contacts loop: the same run, bit for bit (forces, torques, springs, slip
   // states and the energy books all enter the hash or the next steps).
   expect_lanes_give_the_same_run(law_lanes::available(), detail::set_law_lanes, "law_lanes");
+  // ... and the lanes were taken, where they are allowed only.
+  if (!law_lanes::available()) return;
+  const LanesAllowed restore{detail::set_law_lanes};
+  std::uint64_t on = 0, off = 0;
+  settle_hash(1, 7, 3000, &on);
+  detail::set_law_lanes(false);
+  settle_hash(1, 7, 3000, &off);
+  EXPECT_GT(on, 200u);
+  EXPECT_EQ(off, 0u);
 }
 
 TEST(Determinism, EveryOverlapSimdLevelGivesTheSameRun) {

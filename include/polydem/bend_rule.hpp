@@ -19,11 +19,12 @@ class BendRule {
   bool admits(double s, double d) const {
     // Without the atan2 where s / d is below tan(theta) (1 - margin) or above tan(theta)
     // (1 + margin), d > 0, or where d <= 0 (a bend of pi/2 or more). With the margin 1e-8
-    // such a ratio's angle is at least ~1e-8 sin(theta) cos(theta) (over 7e-10 radians
-    // for theta in [1e-3, 1.5]) from theta: ~10^6 times what the rounding of the
-    // products and of glibc's tan and atan2 (an ulp or less each) can move either side;
-    // and atan2(s > 0, d <= 0) >= pi/2 rounded > 1.5. Other theta, s = 0 and the ratios
-    // in between take the atan2.
+    // such a ratio's angle is at least ~1e-8 sin(theta) cos(theta) from theta (~1e-11
+    // radians at theta = 1e-3, ~7e-10 at 1.5: over 10^6 ulps of theta), far more than the
+    // rounding of tan(theta) times the margins and of glibc's atan2 (an ulp or so each)
+    // can move either side (the comparisons with the rounded products s > d t and s < d t
+    // hold exactly too); and atan2(s > 0, d <= 0) >= pi/2 rounded > 1.5. Other theta,
+    // s = 0 and the ratios in between take the atan2.
     if (quick_ && s > 0.0) {
       if (d <= 0.0 || s > d * tan_above_) return false;
       if (s < d * tan_below_) return true;

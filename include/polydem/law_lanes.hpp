@@ -16,6 +16,9 @@
 
 namespace polydem::law_lanes {
 
+/// Contacts per pass.
+inline constexpr std::size_t kWidth = 8;
+
 /// True when the lanes run on this CPU (AVX-512F) and detail::set_law_lanes allows them.
 bool available();
 
@@ -41,13 +44,14 @@ struct Chunk {
 
 /// The law's results for each slot that hit: the force on i (on j its opposite), the
 /// torques about each grain's centre cross(c - x, f), the tangential spring's new dx_t,
-/// the three energies of ContactResult, and whether it slides (bit q % 8 of
-/// sliding[q / 8]). Rows have room for whole passes.
+/// the three energies of ContactResult, and whether it slides (bit q % kWidth of
+/// sliding[q / kWidth]). Rows have room for whole passes.
 struct Results {
   static constexpr std::size_t kCapacity = 128;
   double fx[kCapacity], fy[kCapacity], torque_i[kCapacity], torque_j[kCapacity], dx_t[kCapacity];
   double energy_normal[kCapacity], energy_tangential[kCapacity], friction_loss[kCapacity];
-  std::uint8_t sliding[kCapacity / 8];
+  std::uint8_t sliding[kCapacity / kWidth];
+  static_assert(kCapacity % kWidth == 0 && kWidth == 8);  // (a pass's mask is a byte)
 };
 
 /// Slots [0, n) of the chunk, n <= Results::kCapacity; needs available(). For each slot

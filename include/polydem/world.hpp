@@ -46,6 +46,9 @@ struct StepProfile {
   /// The overlap kernel's eight-lane passes and the pairs they held (intersect_convex_batch),
   /// summed over the steps: 8 passes - pairs is the number of empty lanes.
   OverlapLaneCounts lanes;
+  /// The law's eight-lane passes (law_lanes.hpp), summed over the steps: 0 where the
+  /// contacts loop takes the scalar law.
+  std::uint64_t law_passes = 0;
 };
 
 /// One contact as recorded for outputs (only on steps where recording is asked for).
@@ -158,6 +161,7 @@ class World {
     double en = 0, et = 0, damp = 0, fric = 0;
     std::uint64_t left_apart = 0;
     OverlapLaneCounts lanes;
+    std::uint64_t law_passes = 0;
   };
   std::vector<BlockSums> blocks_;
   std::vector<std::uint32_t> bad_overlap_;
