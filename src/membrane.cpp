@@ -82,12 +82,8 @@ class KeyMap {
     const auto it = hashed_.find(key);
     return it == hashed_.end() ? kNone : it->second;
   }
-  void set(std::size_t key, u32 value) {
-    if (flat_)
-      flat_values_[key] = value;
-    else
-      hashed_[key] = value;
-  }
+  /// The key's value, to write (kNone where it had none): one lookup.
+  u32& at(std::size_t key) { return flat_ ? flat_values_[key] : hashed_.try_emplace(key, kNone).first->second; }
 
  private:
   bool flat_ = false;
@@ -255,8 +251,8 @@ class Builder {
   u32 prev(u32 a) const { return prev_.get(a); }
   bool on_membrane(u32 a) const { return next_.get(a) != kNone; }
   void link(u32 a, u32 b) {
-    next_.set(a, b);
-    prev_.set(b, a);
+    next_.at(a) = b;
+    prev_.at(b) = a;
   }
 
   void build_grid() {
@@ -404,8 +400,9 @@ class Builder {
   void add_edge(u32 a, u32 b) {
     const Vec2 seg[2] = {pos(a), pos(b)};
     grid_.cover(seg, 2, [&](std::size_t c) {
-      edge_nodes_.push_back({a, b, edge_head_.get(c)});
-      edge_head_.set(c, static_cast<u32>(edge_nodes_.size() - 1));
+      u32& head = edge_head_.at(c);  // (KeyMap's storage: the push does not move it)
+      edge_nodes_.push_back({a, b, head});
+      head = static_cast<u32>(edge_nodes_.size() - 1);
     });
   }
 
