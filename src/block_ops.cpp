@@ -73,6 +73,41 @@ __attribute__((target("avx512f"))) void sqrt_avx512(double* x, std::size_t n) {
   }
 }
 
+// Four vertices from body + k to world + k in the lanes of m (two per vertex): lane 2v
+// holds vertex v's x, 2v + 1 its y, and x' = c bx - s by, y' = s bx + c by, each with
+// rotate's operands in its order (a NaN result keeps the payload of the same operand).
+__attribute__((target("avx512f"), always_inline)) inline void place4(const Vec2* body, Vec2* world, std::uint32_t k,
+                                                                     __mmask8 m, __m512d cc, __m512d ss, __m512d p) {
+  constexpr __mmask8 kX = 0x55;  // the x lanes
+  const __m512d b = _mm512_maskz_loadu_pd(m, &body[k].x);
+  const __m512d t1 = _mm512_mul_pd(cc, b);                           // c bx, c by
+  const __m512d t2 = _mm512_mul_pd(ss, _mm512_permute_pd(b, 0x55));  // s by, s bx
+  const __m512d r = _mm512_mask_sub_pd(_mm512_add_pd(t2, t1), kX, t1, t2);
+  _mm512_mask_storeu_pd(&world[k].x, m, _mm512_add_pd(p, r));
+}
+
+// One grain at a time: its cosine, sine and position in every lane (x, y pairs), its first
+// eight vertices in two passes whose masks come from its vertex count (a loop over the
+// passes, which mispredicts its exit at grains whose count differs from the last's, made
+// the predictor's stage 3 % slower), any further ones four per pass. A masked-off lane
+// neither loads nor stores, nor faults.
+__attribute__((target("avx512f"))) void place_avx512(const Vec2* body, Vec2* world, const std::uint32_t* off,
+                                                     const double* pos, std::size_t stride, const double* c,
+                                                     const double* s, std::size_t n) {
+  for (std::size_t g = 0; g < n; ++g) {
+    const __m512d cc = _mm512_set1_pd(c[g]), ss = _mm512_set1_pd(s[g]);
+    const __m512d p = _mm512_castps_pd(_mm512_broadcast_f32x4(_mm_castpd_ps(_mm_loadu_pd(pos + g * stride))));
+    const std::uint32_t k0 = off[g], end = off[g + 1], cnt = end - k0;
+    const unsigned lanes = cnt >= 8 ? 0xffffu : (1u << (2 * cnt)) - 1u;  // two per vertex, for the first eight
+    place4(body, world, k0, static_cast<__mmask8>(lanes), cc, ss, p);
+    place4(body, world, k0 + 4, static_cast<__mmask8>(lanes >> 8), cc, ss, p);
+    for (std::uint32_t k = k0 + 8; k < end; k += 4) {
+      const unsigned left = end - k < 4 ? end - k : 4;
+      place4(body, world, k, static_cast<__mmask8>((1u << (2 * left)) - 1u), cc, ss, p);
+    }
+  }
+}
+
 #pragma GCC diagnostic pop
 #endif
 
@@ -118,6 +153,17 @@ void sqrt_block(double* x, std::size_t n) {
   if (lanes()) return sqrt_avx512(x, n);
 #endif
   for (std::size_t k = 0; k < n; ++k) x[k] = std::sqrt(x[k]);
+}
+
+void place_vertices_block(const Vec2* body, Vec2* world, const std::uint32_t* off, const double* pos,
+                          std::size_t stride, const double* c, const double* s, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (lanes()) return place_avx512(body, world, off, pos, stride, c, s, n);
+#endif
+  for (std::size_t g = 0; g < n; ++g) {
+    const Vec2 p{pos[g * stride], pos[g * stride + 1]};
+    for (std::uint32_t k = off[g]; k < off[g + 1]; ++k) world[k] = p + rotate(body[k], c[g], s[g]);
+  }
 }
 
 }  // namespace polydem

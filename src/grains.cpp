@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "polydem/block_ops.hpp"
 #include "polydem/polygon.hpp"
 #include "polydem/sincos.hpp"
 
@@ -41,6 +42,14 @@ void Grains::update_world(std::size_t i, double c, double s) {
   const Vec2 x = lin[i][0];
   for (std::uint32_t k = vert_offset[i]; k < vert_offset[i + 1]; ++k)
     world_vertices[k] = x + rotate(body_vertices[k], c, s);
+}
+
+void Grains::update_world_block(std::size_t i0, std::size_t i1, const double* c, const double* s) {
+  if (i1 <= i0) return;
+  // The positions x_i are lin[i][0]: every sizeof(lin[0]) / sizeof(double) doubles.
+  static_assert(sizeof(lin[0]) == gear::kOrder * sizeof(Vec2) && sizeof(Vec2) == 2 * sizeof(double));
+  place_vertices_block(body_vertices.data(), world_vertices.data(), vert_offset.data() + i0, &lin[i0][0].x,
+                       sizeof(lin[0]) / sizeof(double), c, s, i1 - i0);
 }
 
 void Grains::update_world_all(bool parallel) {

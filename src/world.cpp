@@ -5,6 +5,7 @@
 #include "polydem/block_ops.hpp"
 #include "polydem/damping.hpp"
 #include "polydem/fetch_ahead.hpp"
+#include "polydem/gear_lanes.hpp"
 #include "polydem/sincos.hpp"
 #include "polydem/tail_stealing.hpp"
 
@@ -242,7 +243,9 @@ bool World::predict() {
   // per grain), the Verlet check (Broadphase::moved_too_far). The rotations' sines and
   // cosines of a block are formed together, in vector lanes (sincos_block: the same bits
   // as one grain at a time), and so are the rates' divisions by dt and the roots of the
-  // Verlet check (block_ops.hpp: one grain at a time they waited on the divider).
+  // Verlet check (block_ops.hpp: one grain at a time they waited on the divider), and the
+  // world vertices, four per pass (place_vertices_block; a vertex at a time, as two-lane
+  // operations behind a call per grain, they made this stage ~55 % slower at 400 grains).
   const std::ptrdiff_t nb = (n + kRotationBlock - 1) / kRotationBlock;
   for_index(nb, parallel(), stealing_, [this, n, listed, &moved](std::ptrdiff_t b) {
     const std::ptrdiff_t i0 = b * kRotationBlock, i1 = std::min(n, i0 + kRotationBlock);
@@ -252,7 +255,9 @@ bool World::predict() {
       start_position_[i] = grains.lin[i][0];
       start_angle_[i] = grains.ang[i][0];
       // Fixed and prescribed grains carry zero higher derivatives, so the Taylor
-      // predictor moves them exactly along their prescribed motion.
+      // predictor moves them exactly along their prescribed motion. (In vector lanes,
+      // a grain's derivatives in one register as the corrector has them, the predictor
+      // was 2-5 % slower: gear_lanes.hpp.)
       gear::predict(grains.lin[i]);
       gear::predict(grains.ang[i]);
       phi[i - i0] = grains.ang[i][0];
@@ -261,8 +266,8 @@ bool World::predict() {
     sincos_block(phi, sn, cs, len);
     bool far = false;
     double shift[kRotationBlock];  // the translations since the build, squared, then their roots
+    grains.update_world_block(static_cast<std::size_t>(i0), static_cast<std::size_t>(i1), cs, sn);
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
-      grains.update_world(static_cast<std::size_t>(i), cs[i - i0], sn[i - i0]);
       grains.force[i] = Vec2{};
       grains.torque[i] = 0.0;
       if (listed) shift[i - i0] = broadphase.translation2(grains, static_cast<std::size_t>(i));
@@ -694,13 +699,13 @@ void World::correct() {
     double acc[2 * kRotationBlock], turn[kRotationBlock];
     divide_pairs_block(&grains.force[i0].x, &grains.mass[i0], acc, len);
     divide_each_block(&grains.torque[i0], &grains.inertia[i0], turn, len);
-    // Grain i with the step's forces complete: the external books close, then the Gear
-    // corrector (model.md §4); a state that is not finite is reported.
+    // The block's grains with the step's forces complete: the external books close, then
+    // the Gear corrector (model.md §4; in vector lanes, gear_lanes.hpp); a state that is
+    // not finite is reported.
+    for (std::ptrdiff_t i = i0; i < i1; ++i) close_external_books(static_cast<std::size_t>(i));
+    gear::correct_block(&grains.lin[i0], &grains.ang[i0], acc, turn, &grains.motion[i0], len, h);
     for (std::ptrdiff_t i = i0; i < i1; ++i) {
-      close_external_books(static_cast<std::size_t>(i));
       if (grains.motion[i] != Motion::Free) continue;
-      gear::correct(grains.lin[i], Vec2{acc[2 * (i - i0)], acc[2 * (i - i0) + 1]}, h);
-      gear::correct(grains.ang[i], turn[i - i0], h);
       const Vec2 x = grains.lin[i][0];
       if (std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(grains.ang[i][0]) &&
           std::isfinite(grains.lin[i][1].x) && std::isfinite(grains.lin[i][1].y))

@@ -6,6 +6,7 @@
 // the vector lanes and the scalar loops (detail::set_block_ops_lanes) alike.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -13,6 +14,8 @@
 #include <vector>
 
 #include "polydem/block_ops.hpp"
+#include "polydem/gear_lanes.hpp"
+#include "polydem/grains.hpp"
 #include "polydem/rng.hpp"
 
 namespace polydem {
@@ -106,6 +109,94 @@ TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
     detail::set_block_ops_lanes(true);
   }
   if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
+}
+
+// World vertices of a block of grains against p + rotate(b, c, s) vertex by vertex (vec2.hpp):
+// grains of 1 to 13 vertices (the vector passes' tails, and more than two passes), random
+// bit patterns, positions at a stride, and guard vertices before and after the block's.
+// A NaN result may carry either operand's payload, as the compiler may swap the operands
+// of a scalar product or sum, so NaN matches NaN.
+void check_place_vertices(bool lanes) {
+  SCOPED_TRACE(lanes ? "lanes" : "scalar loops");
+  Rng rng(20261216);
+  const auto agree = [](double a, double b) { return same(a, b) || (std::isnan(a) && std::isnan(b)); };
+  constexpr std::uint32_t kBefore = 3;
+  constexpr std::size_t kStride = 5;  // doubles from one grain's position to the next
+  for (int round = 0; round < 40; ++round) {
+    for (std::size_t n = 0; n <= 12; ++n) {
+      std::vector<std::uint32_t> off{kBefore};
+      for (std::size_t g = 0; g < n; ++g) off.push_back(off.back() + 1 + static_cast<std::uint32_t>(rng.next() % 13));
+      const std::size_t nv = off.back() + kGuards;
+      std::vector<Vec2> body(nv), world(nv, Vec2{kGuard, kGuard});
+      for (Vec2& b : body) b = {any_double(rng), any_double(rng)};
+      const std::vector<double> pos = randoms(rng, kStride * n), c = randoms(rng, n), sn = randoms(rng, n);
+      place_vertices_block(body.data(), world.data(), off.data(), pos.data(), kStride, c.data(), sn.data(), n);
+      for (std::uint32_t k = 0; k < kBefore; ++k) ASSERT_TRUE(world[k] == Vec2(kGuard, kGuard)) << "before " << k;
+      for (std::size_t g = 0; g < n; ++g)
+        for (std::uint32_t k = off[g]; k < off[g + 1]; ++k) {
+          const Vec2 want = Vec2{pos[g * kStride], pos[g * kStride + 1]} + rotate(body[k], c[g], sn[g]);
+          ASSERT_TRUE(agree(world[k].x, want.x) && agree(world[k].y, want.y))
+              << "n " << n << " grain " << g << " vertex " << k - off[g] << " of " << off[g + 1] - off[g];
+        }
+      for (std::size_t k = off.back(); k < nv; ++k) ASSERT_TRUE(world[k] == Vec2(kGuard, kGuard)) << "after " << k;
+    }
+  }
+}
+
+TEST(BlockOps, WorldVerticesGiveTheScalarBits) {
+  for (const bool lanes : {true, false}) {
+    detail::set_block_ops_lanes(lanes);
+    check_place_vertices(lanes);
+    detail::set_block_ops_lanes(true);
+  }
+}
+
+// Gear's corrector for a block of grains against gear::correct grain by grain (gear.hpp):
+// random bit patterns for the states, the accelerations and the step, every motion (only
+// free grains change), blocks of 0 to 20 grains and guard grains after them.
+void check_correct_block(bool lanes) {
+  SCOPED_TRACE(lanes ? "lanes" : "scalar loops");
+  Rng rng(20261217);
+  const auto agree = [](double a, double b) { return same(a, b) || (std::isnan(a) && std::isnan(b)); };
+  using Lin = std::array<Vec2, gear::kOrder>;
+  using Ang = std::array<double, gear::kOrder>;
+  for (int round = 0; round < 40; ++round) {
+    for (std::size_t n = 0; n <= 20; ++n) {
+      const std::size_t all = n + 2;  // two guard grains
+      std::vector<Lin> lin(all);
+      std::vector<Ang> ang(all);
+      for (std::size_t i = 0; i < all; ++i)
+        for (int k = 0; k < gear::kOrder; ++k) {
+          lin[i][k] = {any_double(rng), any_double(rng)};
+          ang[i][k] = any_double(rng);
+        }
+      std::vector<Motion> motion(all);
+      for (Motion& m : motion) m = static_cast<Motion>(rng.next() % 3);
+      const std::vector<double> acc = randoms(rng, 2 * all), turn = randoms(rng, all);
+      const double h = any_double(rng);
+      std::vector<Lin> want_lin = lin;
+      std::vector<Ang> want_ang = ang;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (motion[i] != Motion::Free) continue;
+        gear::correct(want_lin[i], Vec2{acc[2 * i], acc[2 * i + 1]}, h);
+        gear::correct(want_ang[i], turn[i], h);
+      }
+      gear::correct_block(lin.data(), ang.data(), acc.data(), turn.data(), motion.data(), n, h);
+      for (std::size_t i = 0; i < all; ++i)
+        for (int k = 0; k < gear::kOrder; ++k)
+          ASSERT_TRUE(agree(lin[i][k].x, want_lin[i][k].x) && agree(lin[i][k].y, want_lin[i][k].y) &&
+                      agree(ang[i][k], want_ang[i][k]))
+              << "n " << n << " grain " << i << " derivative " << k << " motion " << static_cast<int>(motion[i]);
+    }
+  }
+}
+
+TEST(BlockOps, GearCorrectorGivesTheTemplatesBits) {
+  for (const bool lanes : {true, false}) {
+    detail::set_block_ops_lanes(lanes);
+    check_correct_block(lanes);
+    detail::set_block_ops_lanes(true);
+  }
 }
 
 }  // namespace

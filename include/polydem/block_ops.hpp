@@ -1,5 +1,5 @@
 #pragma once
-// Divisions and square roots of the per-grain passes over a block of grains at once.
+// Divisions, square roots and rotations of the per-grain passes over a block of grains at once.
 //
 // Why: the predictor and the corrector divide each grain's rates and forces (x'/dt,
 // phi'/dt, f/m, T/I: six divisions per grain, four instructions as scalar or two-lane
@@ -8,6 +8,9 @@
 // root are correctly rounded by IEEE 754 at every width, so the values are the ones a
 // grain-by-grain loop gives, bit for bit (tests/test_block_ops.cpp).
 #include <cstddef>
+#include <cstdint>
+
+#include "polydem/vec2.hpp"
 
 namespace polydem {
 
@@ -24,6 +27,14 @@ void divide_each_block(const double* num, const double* den, double* out, std::s
 /// x[k] = sqrt(x[k]) for k < n (as std::sqrt gives; no errno for x < 0, which the callers
 /// do not pass: sums of squares).
 void sqrt_block(double* x, std::size_t n);
+
+/// world[k] = p_g + rotate(body[k], c[g], s[g]) for the vertices k in [off[g], off[g + 1])
+/// of the grains g < n, with p_g = (pos[g * stride], pos[g * stride + 1]): the world
+/// vertices of a block of grains (Grains::update_world) whose cosines and sines are at
+/// hand. The operations of vec2.hpp's rotate and Vec2's sum on the same operands in the
+/// same order, four vertices per vector pass: the same bits as vertex by vertex.
+void place_vertices_block(const Vec2* body, Vec2* world, const std::uint32_t* off, const double* pos,
+                          std::size_t stride, const double* c, const double* s, std::size_t n);
 
 namespace detail {
 /// Testing hook: with false, the functions above take their scalar loops (the same bits:

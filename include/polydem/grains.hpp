@@ -62,6 +62,9 @@ struct Grains {
   /// The same with c = cos and s = sin of the grain's angle already at hand (sincos or
   /// sincos_block of angle(i)): the same bits as update_world(i).
   void update_world(std::size_t i, double c, double s);
+  /// update_world(i, c[i - i0], s[i - i0]) for the grains i in [i0, i1), four vertices per
+  /// vector pass (place_vertices_block): the same bits.
+  void update_world_block(std::size_t i0, std::size_t i1, const double* c, const double* s);
   void update_world_all(bool parallel = false);
   /// Room for `grains` more grains with `vertices` more vertices in all, so that adding
   /// them leaves no spare capacity (and no copies on the way).
