@@ -249,6 +249,10 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
   std::vector<double>& block_sum = sc.block_sum;
   block_sum.assign(sc.block_start.size(), 0.0);
   const bool lanes = damping_lanes::available();
+  // With one material every pair has the table's one entry: the listing of the lanes then
+  // skips the grains' materials (two loads that wait on the pair's key) and the lookup.
+  const bool one_material = table.count() == 1;
+  const ContactParams only = one_material ? table(0, 0) : ContactParams{};
   const bool ahead = fetch_ahead::on(n);
   // A region's first colour meets its pairs and grains in memory, and its colours visit
   // the pairs' data with strides (a colour's pairs are ~1 in 13 of the region's); in a
@@ -291,7 +295,7 @@ double damp_contacts(Grains& g, PairList& pairs, const PairTable& table, double 
         pp[count] = p;
         ii[count] = PairList::first(pairs.key(p));
         jj[count] = PairList::second(pairs.key(p));
-        const ContactParams& cp = table(g.material[ii[count]], g.material[jj[count]]);
+        const ContactParams& cp = one_material ? only : table(g.material[ii[count]], g.material[jj[count]]);
         gn[count] = cp.gamma_n;
         gt[count] = cp.gamma_t;
         ++count;
