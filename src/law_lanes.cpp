@@ -39,23 +39,20 @@ POLYDEM_LAW_INLINE __m512d load_each(const double* base, const std::uint32_t* g)
 POLYDEM_LAW_TARGET void pass(const Chunk& c, std::size_t q0, __mmask8 hit, Results& out) {
   // The fields read by their offsets in doubles.
   static_assert(sizeof(Overlap) == 14 * sizeof(double) && sizeof(ContactHistory) == 3 * sizeof(double));
-  static_assert(offsetof(Overlap, centroid) == 1 * sizeof(double) && offsetof(Overlap, normal) == 7 * sizeof(double) &&
-                offsetof(Overlap, depth) == 11 * sizeof(double));
+  static_assert(offsetof(Overlap, centroid) == 1 * sizeof(double) && offsetof(Overlap, normal) == 3 * sizeof(double) &&
+                offsetof(Overlap, depth) == 5 * sizeof(double));
   static_assert(offsetof(ContactHistory, dx_t) == 0 && offsetof(ContactHistory, fn_visc) == sizeof(double));
   static_assert(sizeof(Chunk::GearRow) == 12 * sizeof(double));
   const __m512d zero = _mm512_setzero_pd();
   const std::uint32_t* const gi = c.first + q0;
   const std::uint32_t* const gj = c.second + q0;
-  // The overlaps: rows of Overlap's first 8 and last 6 fields, transposed.
-  __m512d r[8], t[8];
-  for (int l = 0; l < 8; ++l) {
-    const double* o = reinterpret_cast<const double*>(c.overlap + q0 + l);
-    r[l] = _mm512_loadu_pd(o);
-    t[l] = _mm512_maskz_loadu_pd(0x3f, o + 8);
-  }
+  // The overlaps: rows of Overlap's first 8 fields, which hold all the law reads, transposed
+  // (with the normal and the depth among its last 6 fields, the second transpose this took
+  // made a 400-grain step 0.7 % slower).
+  __m512d r[8];
+  for (int l = 0; l < 8; ++l) r[l] = _mm512_loadu_pd(reinterpret_cast<const double*>(c.overlap + q0 + l));
   simd::transpose8(r);
-  simd::transpose8(t);
-  const __m512d cx = r[1], cy = r[2], nx = r[7], ny = t[0], depth = t[3];
+  const __m512d cx = r[1], cy = r[2], nx = r[3], ny = r[4], depth = r[5];
   // The grains: positions (row 0 of the Gear state), rates.
   __m512d pix, piy, pjx, pjy, vix, viy, vjx, vjy;
   const double* const xb = reinterpret_cast<const double*>(c.lin);

@@ -61,9 +61,9 @@ bool g_use_vbmi2 = g_cpu_vbmi2;  // detail::set_overlap_batch_vbmi2
 #define POLYDEM_BATCH_TARGET __attribute__((target("avx512f,avx512cd,avx512bw"), always_inline)) inline
 
 // The lane results are stored as Overlap's fields in this order (see batch8's end).
-static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 && offsetof(Overlap, p1) == 24 &&
-              offsetof(Overlap, p2) == 40 && offsetof(Overlap, normal) == 56 && offsetof(Overlap, length) == 72 &&
-              offsetof(Overlap, crossings) == 80 && sizeof(int) == 4 && offsetof(Overlap, depth) == 88 &&
+static_assert(offsetof(Overlap, area) == 0 && offsetof(Overlap, centroid) == 8 && offsetof(Overlap, normal) == 24 &&
+              offsetof(Overlap, depth) == 40 && offsetof(Overlap, length) == 48 && offsetof(Overlap, crossings) == 56 &&
+              sizeof(int) == 4 && offsetof(Overlap, p1) == 64 && offsetof(Overlap, p2) == 80 &&
               offsetof(Overlap, chord) == 96 && sizeof(Overlap) == 112 && sizeof(Vec2) == 16);
 
 // V vertex registers per polygon: V = kVerts for the pairs that fit the lanes, kWideVerts
@@ -995,8 +995,8 @@ POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B,
       q2y = _mm512_mask_add_pd(q2y, more, ceny, hty);
     }
     __m512d res[16] = {
-        area, cenx, ceny, q1x, q1y, q2x, q2y, nx, ny, len, _mm512_castsi512_pd(crossings), _mm512_mul_pd(area, inv),
-        sx,   sy,   z,    z};
+        area, cenx, ceny, nx, ny, _mm512_mul_pd(area, inv), len, _mm512_castsi512_pd(crossings), q1x, q1y, q2x,
+        q2y,  sx,   sy,   z,  z};
     simd::transpose8(res);
     simd::transpose8(res + 8);
     for (int l = 0; l < kLanes; ++l) {

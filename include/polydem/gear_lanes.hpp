@@ -12,7 +12,9 @@
 // The predictor stays one grain at a time: written the same way (a grain's derivatives
 // r_0..r_3 in one register, lane k adding C(k + m, k) r_{k+m} at its m-th term) it gave
 // the same bits and made its stage 2-5 % slower, with loads at every offset or with the
-// terms formed by valignq from two registers alike (2026-12-15).
+// terms formed by valignq from two registers alike; handing the predicted x, x', phi and
+// phi' to the stage's next passes from its registers (whose loads had waited on the
+// states' vector stores) brought it to the same speed, within 1.5 %, not below (2026-12-15).
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -42,17 +42,19 @@ inline constexpr int kMaxPolygonVertices = 32;
 /// degenerates (containment, identical grains, sharp deep corners).
 inline constexpr double kContactLengthFloor = 0.5;
 
-/// Result of intersecting grain i (polygon a) with grain j (polygon b).
+/// Result of intersecting grain i (polygon a) with grain j (polygon b). What the contact
+/// law and the contacts stage read (centroid, normal, depth) lies in the first eight
+/// doubles, which the law's vector lanes take as one 8 x 8 block (law_lanes.cpp).
 struct Overlap {
   double area = 0.0;        ///< area of the overlap polygon (>= 0)
   Vec2 centroid;            ///< centroid of the overlap polygon: point of force application
-  Vec2 p1, p2;              ///< end points of the contact line (the crossing points when there are two)
   Vec2 normal{1.0, 0.0};    ///< unit normal of the contact line, pointing from j (b) towards i (a)
-  double length = 0.0;      ///< contact line length L (after the floor above)
-  int crossings = 0;        ///< number of boundary crossing points found
   /// Overlap length dx_n = area / L (Eq. 1). Defined by the rules in overlap.cpp,
   /// never NaN.
   double depth = 0.0;
+  double length = 0.0;      ///< contact line length L (after the floor above)
+  int crossings = 0;        ///< number of boundary crossing points found
+  Vec2 p1, p2;              ///< end points of the contact line (the crossing points when there are two)
   Vec2 chord;               ///< S: raw sum of the chords (before the length floor)
 };
 
