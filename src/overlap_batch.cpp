@@ -619,7 +619,7 @@ POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B,
                                            int mmax, __m512d ox, __m512d oy, Overlap* const* out, bool* const* hit,
                                            std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
                                            __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1,
-                                           const Crossing* pre2, const Many& mc);
+                                           const Crossing* pre2, const Many& mc, bool line_ends);
 
 // The eight pairs' vertex counts (also as vectors, and their largest) and vertex arrays.
 struct LaneInputs {
@@ -697,7 +697,7 @@ POLYDEM_BATCH_TARGET Screen screen_lanes(const PolyV<V>& A, const PolyV<V>& B) {
 // intersect_convex.
 __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const OverlapQuery* const* q, Overlap* const* out,
                                                                      bool* const* hit, const std::uint16_t* hint_in,
-                                                                     std::uint16_t* const* hint_out) {
+                                                                     std::uint16_t* const* hint_out, bool line_ends) {
   LaneInputs in;
   lane_inputs(q, in);
   const __m512i n = in.n, m = in.m;
@@ -734,7 +734,8 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
                                : __mmask8(0);
   Many mc;  // (read only in the lanes of `many`, which a walk has none of)
   if (cert == 0xff)
-    return finish_lanes(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, cert, 0, 0, hqe, hql, &w1, &w2, mc);
+    return finish_lanes(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, cert, 0, 0, hqe, hql, &w1, &w2, mc,
+                        line_ends);
 
   // Bounding boxes apart: no overlap (decided before anything else, as in two_crossings).
   // A lane with a NaN coordinate goes to intersect_convex whole, before this test.
@@ -823,7 +824,7 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
       static_cast<__mmask8>(~cert & ~apart & ~separate & (zero | below_two | not_ok | mc.bad));
   const __mmask8 live = static_cast<__mmask8>(~apart & ~separate & ~general);
   return finish_lanes(A, B, n, m, nmax, mmax, ox, oy, out, hit, hint_out, live, general, many, qe, ql, nullptr, nullptr,
-                      mc);
+                      mc, line_ends);
 }
 
 // Eight wide pairs (has_wide_hints), each with a hint: the walk from their last crossings
@@ -834,7 +835,8 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch8(const Overl
 __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch_wide(const OverlapQuery* const* q,
                                                                          Overlap* const* out, bool* const* hit,
                                                                          const std::uint16_t* hint_in,
-                                                                         std::uint16_t* const* hint_out) {
+                                                                         std::uint16_t* const* hint_out,
+                                                                         bool line_ends) {
   LanesW L;
   fill_wide(q, L);
   const __m512i n = L.in.n, m = L.in.m;
@@ -860,7 +862,8 @@ __attribute__((target("avx512f,avx512cd,avx512bw"))) unsigned batch_wide(const O
   const __mmask8 general = static_cast<__mmask8>(~cert & ~apart);
   Many mc;  // (not read: no lane of `many`)
   return finish_lanes(L.A, L.B, n, m, L.in.nmax, L.in.mmax, L.ox, L.oy, out, hit, hint_out, cert, general, 0,
-                      _mm512_and_si512(hint, _mm512_set1_epi64(0x0fff)), _mm512_setzero_si512(), &w1, &w2, mc);
+                      _mm512_and_si512(hint, _mm512_set1_epi64(0x0fff)), _mm512_setzero_si512(), &w1, &w2, mc,
+                      line_ends);
 }
 
 // The overlaps of the `live` lanes, whose crossings qe (entering) and ql (leaving) are
@@ -888,7 +891,7 @@ POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B,
                                            int mmax, __m512d ox, __m512d oy, Overlap* const* out, bool* const* hit,
                                            std::uint16_t* const* hint_out, __mmask8 live, __mmask8 general,
                                            __mmask8 many, __m512i qe, __m512i ql, const Crossing* pre1,
-                                           const Crossing* pre2, const Many& mc) {
+                                           const Crossing* pre2, const Many& mc, bool line_ends) {
   constexpr bool kNarrow = V == kVerts;
   const __m512i one = _mm512_set1_epi64(1);
   const __m512d z = _mm512_setzero_pd();
@@ -997,13 +1000,15 @@ POLYDEM_BATCH_TARGET unsigned finish_lanes(const PolyV<V>& A, const PolyV<V>& B,
     __m512d res[16] = {
         area, cenx, ceny, nx, ny, _mm512_mul_pd(area, inv), len, _mm512_castsi512_pd(crossings), q1x, q1y, q2x,
         q2y,  sx,   sy,   z,  z};
+    // (The second block, the line's end points and the chord, only for callers that read
+    // them: intersect_convex_batch's line_ends.)
     simd::transpose8(res);
-    simd::transpose8(res + 8);
+    if (line_ends) simd::transpose8(res + 8);
     for (int l = 0; l < kLanes; ++l) {
       if (!((done >> l) & 1u)) continue;
       double* o = reinterpret_cast<double*>(out[l]);
       _mm512_storeu_pd(o, res[l]);
-      _mm512_mask_storeu_pd(o + 8, 0x3f, res[8 + l]);
+      if (line_ends) _mm512_mask_storeu_pd(o + 8, 0x3f, res[8 + l]);
       *hit[l] = true;
     }
     live = done;
@@ -1052,7 +1057,7 @@ void set_overlap_batch_vbmi2(bool allowed) {
 }  // namespace detail
 
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit, OverlapLaneCounts* counts,
-                                   const std::uint16_t* hint_in, std::uint16_t* hint_out) {
+                                   const std::uint16_t* hint_in, std::uint16_t* hint_out, bool line_ends) {
   std::size_t k = 0, settled = 0;
   std::uint16_t unused_hint = 0;
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -1077,8 +1082,8 @@ std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out
         ++counts->passes;
         counts->pairs += static_cast<std::uint64_t>(s.filled);
       }
-      const unsigned left = (&s == &wide) ? batch_wide(s.lanes, s.out, s.hit, s.hint, s.hint_out)
-                                          : batch8(s.lanes, s.out, s.hit, s.hint, s.hint_out);
+      const unsigned left = (&s == &wide) ? batch_wide(s.lanes, s.out, s.hit, s.hint, s.hint_out, line_ends)
+                                          : batch8(s.lanes, s.out, s.hit, s.hint, s.hint_out, line_ends);
       for (int l = 0; l < s.filled; ++l) {
         const std::size_t p = static_cast<std::size_t>(s.out[l] - out);
         if ((left >> l) & 1u)

@@ -453,8 +453,10 @@ void World::contacts_stage(bool step_path) {
           ++nq;
         }
         if (ahead) fetch_second_grains(grains, pairs, velocity, spin, c1, std::min(np, c1 + kOverlapChunk));
+        // (The contact line's end points and chord only where the scalar law runs, which may be
+        // any law, and for the records: the law's lanes and this loop read none of them.)
         intersect_convex_batch(std::span<const OverlapQuery>(query, nq), overlap, overlapping, &blocks_[b0].lanes,
-                               hint_in, hint_out);
+                               hint_in, hint_out, !in_lanes);
         if (in_lanes) {
           for (std::size_t q = nq; q % law_lanes::kWidth != 0; ++q) {  // (a last pass reads whole rows)
             index[q] = index[0];

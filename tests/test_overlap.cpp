@@ -432,6 +432,22 @@ TEST(Overlap, FastPathAgreesWithReference) {
 
 namespace {
 bool same_bits(double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; }
+// What intersect_convex_batch gives with line_ends false: Overlap's first eight doubles as
+// q has them, and p1, p2 and the chord either as q has them or as they were (NaN here).
+bool same_force_bits(const Overlap& p, const Overlap& q) {
+  const double u[] = {p.area, p.centroid.x, p.centroid.y, p.normal.x, p.normal.y, p.depth, p.length};
+  const double v[] = {q.area, q.centroid.x, q.centroid.y, q.normal.x, q.normal.y, q.depth, q.length};
+  for (std::size_t k = 0; k < std::size(u); ++k)
+    if (!same_bits(u[k], v[k])) return false;
+  const double lu[] = {p.p1.x, p.p1.y, p.p2.x, p.p2.y, p.chord.x, p.chord.y};
+  const double lv[] = {q.p1.x, q.p1.y, q.p2.x, q.p2.y, q.chord.x, q.chord.y};
+  bool all_kept = true, all_same = true;
+  for (std::size_t k = 0; k < std::size(lu); ++k) {
+    all_kept = all_kept && std::isnan(lu[k]);
+    all_same = all_same && same_bits(lu[k], lv[k]);
+  }
+  return p.crossings == q.crossings && (all_kept || all_same);
+}
 bool same_bits(const Overlap& p, const Overlap& q) {
   const double u[] = {p.area, p.centroid.x, p.centroid.y, p.p1.x, p.p1.y, p.p2.x, p.p2.y, p.normal.x,
                       p.normal.y, p.length, p.depth, p.chord.x, p.chord.y};
@@ -588,12 +604,19 @@ TEST(Overlap, BatchIsBitIdenticalToPairByPair) {
                   o.length = o.depth = o.chord.x = o.chord.y = nan;
               o.crossings = -7;
             }
+            std::vector<Overlap> force_only = out;
+            std::unique_ptr<bool[]> hf(new bool[q.size()]);
+            for (std::size_t k = 0; k < q.size(); ++k) hf[k] = poison_hit;
             settled += intersect_convex_batch(q, out.data(), h.get());
+            intersect_convex_batch(q, force_only.data(), hf.get(), nullptr, nullptr, nullptr, /*line_ends=*/false);
             for (std::size_t c = s; c < e; ++c) {
               ASSERT_EQ(h[c - s], static_cast<bool>(hit[c]))
                   << "level " << level << " vbmi2 " << vbmi2 << " chunk " << chunk << " case " << c;
               ASSERT_TRUE(same_bits(out[c - s], ref[c]))
                   << "level " << level << " vbmi2 " << vbmi2 << " chunk " << chunk << " case " << c;
+              ASSERT_EQ(hf[c - s], static_cast<bool>(hit[c])) << "line_ends false, case " << c;
+              ASSERT_TRUE(same_force_bits(force_only[c - s], ref[c])) << "line_ends false, case " << c;
+              if (!hit[c]) ASSERT_TRUE(same_bits(force_only[c - s], ref[c])) << "line_ends false, no overlap " << c;
             }
           }
         }

@@ -117,9 +117,14 @@ constexpr bool has_wide_hints(std::size_t n, std::size_t m) {
 struct OverlapLaneCounts {
   std::uint64_t passes = 0, pairs = 0;
 };
+/// With `line_ends` false, a pair the vector lanes settle gets Overlap's first eight doubles
+/// only (area, centroid, normal, depth, length, crossings), and its p1, p2 and chord are
+/// left as they were: for callers that read none of them (the contact law; a second block
+/// of the lanes' results to transpose and store took ~1.2 % of a 400-grain step). Pairs
+/// without overlap, and those intersect_convex computes, get every field.
 std::size_t intersect_convex_batch(std::span<const OverlapQuery> q, Overlap* out, bool* hit,
                                    OverlapLaneCounts* lanes = nullptr, const std::uint16_t* hint_in = nullptr,
-                                   std::uint16_t* hint_out = nullptr);
+                                   std::uint16_t* hint_out = nullptr, bool line_ends = true);
 
 /// Reference implementation: the robust path intersect_convex falls back to (clipped-edge
 /// Green sums over both boundaries, O(n m), no boundary topology). Same contract and the
