@@ -64,6 +64,33 @@ __attribute__((target("avx512f"))) void divide_each_avx512(const double* num, co
   }
 }
 
+// The W doubles of 8 / W states from state k on (W = 1 or 2), in one register, loaded at
+// the states' own width (two states per 128-bit register for W = 1).
+template <int W>
+__attribute__((target("avx512f"), always_inline)) inline __m512d strided8(const double* src, std::size_t stride,
+                                                                          std::size_t k) {
+  __m128d q[4];
+  for (int h = 0; h < 4; ++h) {
+    const double* at = src + (k + (W == 2 ? h : 2 * h)) * stride;
+    q[h] = W == 2 ? _mm_loadu_pd(at) : _mm_loadh_pd(_mm_load_sd(at), at + stride);
+  }
+  const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(q[0]), q[1], 1);
+  const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(q[2]), q[3], 1);
+  return _mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1);
+}
+
+// out[W k + c] = src[k stride + c] / d; the tail one state at a time.
+template <int W>
+__attribute__((target("avx512f"))) void divide_strided_avx512(const double* src, std::size_t stride, double d,
+                                                              double* out, std::size_t n) {
+  constexpr std::size_t kStates = 8 / W;
+  const __m512d v = _mm512_set1_pd(d);
+  std::size_t k = 0;
+  for (; k + kStates <= n; k += kStates) _mm512_storeu_pd(out + W * k, _mm512_div_pd(strided8<W>(src, stride, k), v));
+  for (; k < n; ++k)
+    for (int c = 0; c < W; ++c) out[W * k + c] = src[k * stride + c] / d;
+}
+
 __attribute__((target("avx512f"))) void sqrt_avx512(double* x, std::size_t n) {
   std::size_t k = 0;
   for (; k + 8 <= n; k += 8) _mm512_storeu_pd(x + k, _mm512_sqrt_pd(_mm512_loadu_pd(x + k)));
@@ -146,6 +173,23 @@ void divide_each_block(const double* num, const double* den, double* out, std::s
   if (lanes()) return divide_each_avx512(num, den, out, n);
 #endif
   for (std::size_t k = 0; k < n; ++k) out[k] = num[k] / den[k];
+}
+
+void divide_strided_pairs_block(const double* src, std::size_t stride, double d, double* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (lanes()) return divide_strided_avx512<2>(src, stride, d, out, n);
+#endif
+  for (std::size_t k = 0; k < n; ++k) {
+    out[2 * k] = src[k * stride] / d;
+    out[2 * k + 1] = src[k * stride + 1] / d;
+  }
+}
+
+void divide_strided_block(const double* src, std::size_t stride, double d, double* out, std::size_t n) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (lanes()) return divide_strided_avx512<1>(src, stride, d, out, n);
+#endif
+  for (std::size_t k = 0; k < n; ++k) out[k] = src[k * stride] / d;
 }
 
 void sqrt_block(double* x, std::size_t n) {

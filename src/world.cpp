@@ -287,12 +287,12 @@ bool World::predict() {
 
 void World::store_rates(std::size_t i0, std::size_t i1) {
   static_assert(sizeof(Vec2) == 2 * sizeof(double), "a Vec2 array is its components, x and y interleaved");
-  for (std::size_t i = i0; i < i1; ++i) {
-    step_.vec[i] = grains.lin[i][1];
-    step_.rot[i] = grains.ang[i][1];
-  }
-  divide_block(&step_.vec[i0].x, 2 * (i1 - i0), settings_.dt);
-  divide_block(&step_.rot[i0], i1 - i0, settings_.dt);
+  if (i1 <= i0) return;
+  // (Read from the states at their own width: the predictor has just stored them.)
+  divide_strided_pairs_block(&grains.lin[i0][1].x, sizeof(grains.lin[0]) / sizeof(double), settings_.dt,
+                             &step_.vec[i0].x, i1 - i0);
+  divide_strided_block(&grains.ang[i0][1], sizeof(grains.ang[0]) / sizeof(double), settings_.dt, &step_.rot[i0],
+                       i1 - i0);
 }
 
 void World::clear_forces() {

@@ -90,6 +90,21 @@ void check_block_ops(bool lanes) {
         expect_guards(out, n, "each");
       }
       {
+        // States of 5 doubles, their vectors at 1 and 2 (pairs) and their doubles at 3.
+        constexpr std::size_t kStride = 5;
+        const std::vector<double> src = randoms(rng, kStride * n + 4);
+        std::vector<double> out(2 * n + kGuards, kGuard);
+        divide_strided_pairs_block(src.data() + 1, kStride, d, out.data(), n);
+        for (std::size_t k = 0; k < 2 * n; ++k)
+          ASSERT_TRUE(same(out[k], src[1 + (k / 2) * kStride + k % 2] / d)) << "strided pairs n " << n << " k " << k;
+        expect_guards(out, 2 * n, "strided pairs");
+        std::vector<double> one(n + kGuards, kGuard);
+        divide_strided_block(src.data() + 3, kStride, d, one.data(), n);
+        for (std::size_t k = 0; k < n; ++k)
+          ASSERT_TRUE(same(one[k], src[3 + k * kStride] / d)) << "strided n " << n << " k " << k;
+        expect_guards(one, n, "strided");
+      }
+      {
         std::vector<double> x = randoms(rng, n);
         for (std::size_t k = 0; k < n; ++k) x[k] = std::fabs(x[k]);  // the callers' sums of squares
         const std::vector<double> x0 = x;

@@ -24,6 +24,14 @@ void divide_pairs_block(const double* num, const double* den, double* out, std::
 /// out[k] = num[k] / den[k] for k < n. out may be num.
 void divide_each_block(const double* num, const double* den, double* out, std::size_t n);
 
+/// out[2k + c] = src[k stride + c] / d for k < n, c = 0, 1: n vectors read at a stride of
+/// `stride` doubles (a Vec2 field of an array of states), over one scalar, into out.
+/// out[k] = src[k stride] / d the same for one double per state (divide_strided_block).
+/// The vector lanes are filled by loads of the states' own width: a wide load of values just
+/// stored one state at a time waits for those stores to reach the cache.
+void divide_strided_pairs_block(const double* src, std::size_t stride, double d, double* out, std::size_t n);
+void divide_strided_block(const double* src, std::size_t stride, double d, double* out, std::size_t n);
+
 /// x[k] = sqrt(x[k]) for k < n (as std::sqrt gives; no errno for x < 0, which the callers
 /// do not pass: sums of squares).
 void sqrt_block(double* x, std::size_t n);
