@@ -46,8 +46,8 @@ POLYDEM_LAW_TARGET void pass(const Chunk& c, std::size_t q0, __mmask8 hit, Resul
   const __m512d zero = _mm512_setzero_pd();
   const std::uint32_t* const gi = c.first + q0;
   const std::uint32_t* const gj = c.second + q0;
-  // The overlaps: rows of Overlap's first 8 fields, which hold all the law reads, transposed
-  // (with the normal and the depth among its last 6 fields, the second transpose this took
+  // The overlaps: rows of Overlap's first eight doubles, which hold all the law reads, transposed
+  // (with the normal and the depth among its last six doubles, the second transpose this took
   // made a 400-grain step 0.7 % slower).
   __m512d r[8];
   for (int l = 0; l < 8; ++l) r[l] = _mm512_loadu_pd(reinterpret_cast<const double*>(c.overlap + q0 + l));

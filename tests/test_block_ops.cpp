@@ -127,7 +127,7 @@ TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
 }
 
 // World vertices of a block of grains against p + rotate(b, c, s) vertex by vertex (vec2.hpp):
-// grains of 1 to 13 vertices (the vector passes' tails, and more than two passes), random
+// grains of 0 to 13 vertices (the vector passes' tails, and more than two passes), random
 // bit patterns, positions at a stride, and guard vertices before and after the block's.
 // A NaN result may carry either operand's payload, as the compiler may swap the operands
 // of a scalar product or sum, so NaN matches NaN.
@@ -140,7 +140,7 @@ void check_place_vertices(bool lanes) {
   for (int round = 0; round < 40; ++round) {
     for (std::size_t n = 0; n <= 12; ++n) {
       std::vector<std::uint32_t> off{kBefore};
-      for (std::size_t g = 0; g < n; ++g) off.push_back(off.back() + 1 + static_cast<std::uint32_t>(rng.next() % 13));
+      for (std::size_t g = 0; g < n; ++g) off.push_back(off.back() + static_cast<std::uint32_t>(rng.next() % 14));
       const std::size_t nv = off.back() + kGuards;
       std::vector<Vec2> body(nv), world(nv, Vec2{kGuard, kGuard});
       for (Vec2& b : body) b = {any_double(rng), any_double(rng)};
@@ -164,6 +164,7 @@ TEST(BlockOps, WorldVerticesGiveTheScalarBits) {
     check_place_vertices(lanes);
     detail::set_block_ops_lanes(true);
   }
+  if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
 }
 
 // Gear's corrector for a block of grains against gear::correct grain by grain (gear.hpp):
@@ -212,6 +213,7 @@ TEST(BlockOps, GearCorrectorGivesTheTemplatesBits) {
     check_correct_block(lanes);
     detail::set_block_ops_lanes(true);
   }
+  if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
 }
 
 }  // namespace

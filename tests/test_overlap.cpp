@@ -660,11 +660,25 @@ struct BatchRun {
   std::vector<std::uint16_t> hint;
   std::size_t settled = 0;  // by the vector lanes
 };
+// Each run is checked against one without the line ends (line_ends false, over results
+// poisoned with NaN): the same verdicts, hints and first eight doubles.
 BatchRun run_batch(const std::vector<OverlapQuery>& q, const std::uint16_t* in) {
   BatchRun r{std::vector<Overlap>(q.size()), std::vector<char>(q.size()), std::vector<std::uint16_t>(q.size())};
   std::unique_ptr<bool[]> hit(new bool[q.size()]);
   r.settled = intersect_convex_batch(q, r.out.data(), hit.get(), nullptr, in, r.hint.data());
   for (std::size_t k = 0; k < q.size(); ++k) r.hit[k] = hit[k];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Overlap poisoned;
+  poisoned.p1 = poisoned.p2 = poisoned.chord = Vec2{nan, nan};
+  std::vector<Overlap> lean(q.size(), poisoned);
+  std::vector<std::uint16_t> lean_hint(q.size());
+  std::unique_ptr<bool[]> lean_hit(new bool[q.size()]);
+  intersect_convex_batch(q, lean.data(), lean_hit.get(), nullptr, in, lean_hint.data(), /*line_ends=*/false);
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    EXPECT_EQ(lean_hit[k], hit[k]) << "line_ends false, pair " << k;
+    EXPECT_EQ(lean_hint[k], r.hint[k]) << "line_ends false, pair " << k;
+    EXPECT_TRUE(same_force_bits(lean[k], r.out[k])) << "line_ends false, pair " << k;
+  }
   return r;
 }
 
