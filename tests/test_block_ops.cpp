@@ -54,6 +54,10 @@ std::vector<double> randoms(Rng& rng, std::size_t n) {
 // Equal bits, NaN results included (x86 forms them by the same rules at every width).
 bool same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
+// Equal bits, or NaN for NaN: a NaN result may carry either operand's payload where the
+// compiler may swap the operands of a scalar product or sum.
+bool agree(double a, double b) { return same(a, b) || (std::isnan(a) && std::isnan(b)); }
+
 void expect_guards(const std::vector<double>& v, std::size_t n, const char* what) {
   for (std::size_t k = n; k < v.size(); ++k) ASSERT_EQ(v[k], kGuard) << what << ": element " << k << " past " << n;
 }
@@ -116,15 +120,17 @@ void check_block_ops(bool lanes) {
   }
 }
 
-TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
-  // Both paths: the vector lanes where the CPU has them, and the scalar loops.
+// check(lanes) on both paths: the vector lanes where the CPU has them, and the scalar loops.
+void on_both_paths(void (*check)(bool)) {
   for (const bool lanes : {true, false}) {
     detail::set_block_ops_lanes(lanes);
-    check_block_ops(lanes);
+    check(lanes);
     detail::set_block_ops_lanes(true);
   }
   if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
 }
+
+TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) { on_both_paths(check_block_ops); }
 
 // World vertices of a block of grains against p + rotate(b, c, s) vertex by vertex (vec2.hpp):
 // grains of 0 to 13 vertices (the vector passes' tails, and more than two passes), random
@@ -134,7 +140,6 @@ TEST(BlockOps, DivisionsAndRootsGiveTheScalarBitsAtEveryLength) {
 void check_place_vertices(bool lanes) {
   SCOPED_TRACE(lanes ? "lanes" : "scalar loops");
   Rng rng(20261216);
-  const auto agree = [](double a, double b) { return same(a, b) || (std::isnan(a) && std::isnan(b)); };
   constexpr std::uint32_t kBefore = 3;
   constexpr std::size_t kStride = 5;  // doubles from one grain's position to the next
   for (int round = 0; round < 40; ++round) {
@@ -158,14 +163,7 @@ void check_place_vertices(bool lanes) {
   }
 }
 
-TEST(BlockOps, WorldVerticesGiveTheScalarBits) {
-  for (const bool lanes : {true, false}) {
-    detail::set_block_ops_lanes(lanes);
-    check_place_vertices(lanes);
-    detail::set_block_ops_lanes(true);
-  }
-  if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
-}
+TEST(BlockOps, WorldVerticesGiveTheScalarBits) { on_both_paths(check_place_vertices); }
 
 // Gear's corrector for a block of grains against gear::correct grain by grain (gear.hpp):
 // random bit patterns for the states, the accelerations and the step, every motion (only
@@ -173,7 +171,6 @@ TEST(BlockOps, WorldVerticesGiveTheScalarBits) {
 void check_correct_block(bool lanes) {
   SCOPED_TRACE(lanes ? "lanes" : "scalar loops");
   Rng rng(20261217);
-  const auto agree = [](double a, double b) { return same(a, b) || (std::isnan(a) && std::isnan(b)); };
   using Lin = std::array<Vec2, gear::kOrder>;
   using Ang = std::array<double, gear::kOrder>;
   for (int round = 0; round < 40; ++round) {
@@ -207,14 +204,7 @@ void check_correct_block(bool lanes) {
   }
 }
 
-TEST(BlockOps, GearCorrectorGivesTheTemplatesBits) {
-  for (const bool lanes : {true, false}) {
-    detail::set_block_ops_lanes(lanes);
-    check_correct_block(lanes);
-    detail::set_block_ops_lanes(true);
-  }
-  if (!detail::block_ops_lanes()) ::testing::Test::RecordProperty("block_ops_lanes", "not on this CPU: scalar only");
-}
+TEST(BlockOps, GearCorrectorGivesTheTemplatesBits) { on_both_paths(check_correct_block); }
 
 }  // namespace
 }  // namespace polydem
