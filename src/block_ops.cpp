@@ -13,6 +13,15 @@ namespace {
 
 std::atomic<bool> g_lanes_allowed{true};
 
+// out[W k + c] = src[k stride + c] / d for k in [k0, n), c < W (W = 1 or 2): the strided
+// divisions one state at a time, for the lanes' tail and where there are no lanes.
+template <int W>
+void divide_strided_scalar(const double* src, std::size_t stride, double d, double* out, std::size_t k0,
+                           std::size_t n) {
+  for (std::size_t k = k0; k < n; ++k)
+    for (int c = 0; c < W; ++c) out[W * k + c] = src[k * stride + c] / d;
+}
+
 #if defined(__x86_64__) && defined(__GNUC__)
 const bool g_avx512 = __builtin_cpu_supports("avx512f");
 bool lanes() { return g_avx512 && g_lanes_allowed.load(std::memory_order_relaxed); }
@@ -87,8 +96,7 @@ __attribute__((target("avx512f"))) void divide_strided_avx512(const double* src,
   const __m512d v = _mm512_set1_pd(d);
   std::size_t k = 0;
   for (; k + kStates <= n; k += kStates) _mm512_storeu_pd(out + W * k, _mm512_div_pd(strided8<W>(src, stride, k), v));
-  for (; k < n; ++k)
-    for (int c = 0; c < W; ++c) out[W * k + c] = src[k * stride + c] / d;
+  divide_strided_scalar<W>(src, stride, d, out, k, n);
 }
 
 __attribute__((target("avx512f"))) void sqrt_avx512(double* x, std::size_t n) {
@@ -179,17 +187,14 @@ void divide_strided_pairs_block(const double* src, std::size_t stride, double d,
 #if defined(__x86_64__) && defined(__GNUC__)
   if (lanes()) return divide_strided_avx512<2>(src, stride, d, out, n);
 #endif
-  for (std::size_t k = 0; k < n; ++k) {
-    out[2 * k] = src[k * stride] / d;
-    out[2 * k + 1] = src[k * stride + 1] / d;
-  }
+  divide_strided_scalar<2>(src, stride, d, out, 0, n);
 }
 
 void divide_strided_block(const double* src, std::size_t stride, double d, double* out, std::size_t n) {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (lanes()) return divide_strided_avx512<1>(src, stride, d, out, n);
 #endif
-  for (std::size_t k = 0; k < n; ++k) out[k] = src[k * stride] / d;
+  divide_strided_scalar<1>(src, stride, d, out, 0, n);
 }
 
 void sqrt_block(double* x, std::size_t n) {
